@@ -1,0 +1,15 @@
+"""sb3_wsis: Stable-Baselines3 extension for coordinated power smoothing of wind storage systems.
+
+Importing the package registers the Gymnasium environments ``sb3_wsis/WSIS-v0``,
+``sb3_wsis/WSISLower-v0`` and ``sb3_wsis/WSISUpper-v0``.
+"""
+
+from pathlib import Path
+
+from sb3_wsis.registration import register_envs
+
+__version__ = (Path(__file__).parent / "version.txt").read_text().strip()
+
+register_envs()
+
+__all__ = ["__version__", "register_envs"]

@@ -1,0 +1,93 @@
+"""The ``wsis`` command-line tool.
+
+Every user mistake (a config key, a CSV row, an argument, a corrupt policy file) is a
+:class:`~sb3_wsis.errors.UserError`: :func:`main` prints its one-line message and exits with
+status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from sb3_wsis.errors import UserError
+
+app = typer.Typer(
+    name="wsis",
+    help="Coordinated power smoothing control of wind storage integrated systems (PAMA-DDPG).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+err_console = Console(stderr=True)
+
+
+@app.callback()
+def _root() -> None:
+    """Coordinated power smoothing control of wind storage integrated systems (PAMA-DDPG)."""
+
+
+ConfigOption = Annotated[
+    str | None,
+    typer.Option("--config", "-c", help="YAML config file or preset name (seed, realistic)."),
+]
+
+
+@app.command()
+def demo(
+    config: ConfigOption = None,
+    days: Annotated[
+        str, typer.Option(help="Days: test, validation, names, ISO dates or a CSV path.")
+    ] = "test",
+) -> None:
+    """Run the plant on the four test days with no battery and print energy, profit, FS and VO."""
+    from sb3_wsis.envs.config import load_config
+    from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.evaluation.runner import Team, play_day
+
+    cfg = load_config(config)
+    source = DaySource(cfg, days)
+    table = Table(title=f"No battery, greedy inductions ({cfg.name} preset)")
+    for col in ("day", "energy (MWh)", "profit ($)", "FS (MW)", "VO", "max ramp (MW/min)", "10-min viol."):
+        table.add_column(col, justify="right")
+    for name in source.names:
+        day = source.get(name)
+        m = play_day(cfg, day, Team(name="no battery")).metrics
+        table.add_row(
+            name,
+            f"{m['energy_mwh']:.1f}",
+            f"{m['total_profit']:,.0f}",
+            f"{m['FS']:.1f}",
+            str(m["VO"]),
+            f"{m['max_ramp']:.2f}",
+            str(m["window_violations"]),
+        )
+    console.print(table)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``wsis``: run the app, turn user errors into one message and status 2.
+
+    :param argv: arguments (default ``sys.argv[1:]``).
+    :return: the exit status.
+    """
+    try:
+        app(args=argv, prog_name="wsis")
+    except UserError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        return 2
+    except SystemExit as exc:  # typer/click end every run, usage errors included, this way
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+__all__ = ["app", "main"]

@@ -1,0 +1,1 @@
+"""Shared machinery: atomic file writes and small helpers used across the package."""

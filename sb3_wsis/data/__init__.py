@@ -1,0 +1,47 @@
+"""Real wind data: the shipped met-mast record, its cleaning, users' CSV files, minute synthesis, days.
+
+- :func:`load_met_mast`: the raw 10-minute record (brightwind 2.7.0 demo data, MIT, see
+  ``PROVENANCE.md``); :func:`load_cleaned_met_mast`: the same after :func:`clean_record`.
+- :func:`load_user_csv`: a user's record in the same raw format.
+- :func:`to_minutes`: 10-minute (block) statistics to one-minute wind.
+- :class:`DayCatalog`, :func:`catalog`, :func:`build_day`, :func:`resolve_days`, :func:`day_seed`:
+  the test, validation and training days and their one-minute :class:`WindDay`.
+
+``docs/data.md`` documents the rules and the numbers they give on the shipped record.
+"""
+
+from __future__ import annotations
+
+from sb3_wsis.data.cleaning import CleanedRecord, clean_record
+from sb3_wsis.data.days import (
+    DayCatalog,
+    WindDay,
+    build_day,
+    catalog,
+    day_rng,
+    day_seed,
+    resolve_days,
+    split_table,
+    user_catalog,
+)
+from sb3_wsis.data.record import load_cleaned_met_mast, load_met_mast
+from sb3_wsis.data.synthesis import to_minutes
+from sb3_wsis.data.user_csv import load_user_csv
+
+__all__ = [
+    "CleanedRecord",
+    "DayCatalog",
+    "WindDay",
+    "build_day",
+    "catalog",
+    "clean_record",
+    "day_rng",
+    "day_seed",
+    "load_cleaned_met_mast",
+    "load_met_mast",
+    "load_user_csv",
+    "resolve_days",
+    "split_table",
+    "to_minutes",
+    "user_catalog",
+]

@@ -1,0 +1,464 @@
+"""Named wind days: the test, validation and training days of a record, and one-minute days.
+
+The split of the shipped record (:func:`catalog`) follows one rule, applied to the valid days of a
+:class:`~sb3_wsis.data.cleaning.CleanedRecord` and their daily mean speeds:
+
+- **test days**, the seed's four scenarios: the days whose daily means are nearest the 10th,
+  40th, 60th and 90th percentiles of the valid days' daily means, named ``low``, ``moderate-1``,
+  ``moderate-2`` and ``high``;
+- **validation days**: the six days nearest the 15th, 30th, 45th, 55th, 70th and 85th
+  percentiles that are neither test days nor the calendar day before or after one;
+- **training days**: every other valid day except the test and validation days and the days
+  adjacent (plus or minus one day) to a test day, whose weather is correlated with it.
+
+Percentiles are taken over all valid days; test and validation days are picked among the valid
+days whose direction is valid too, so that they serve with the measured direction as well as with
+a fixed one. Ties go to the earlier date, and a day is never picked twice. ``docs/data.md`` lists
+the dates.
+
+Evaluation days must be the same for every controller, turbulence included: :func:`day_seed`
+derives each day's generator from a base seed and the date alone (``numpy.random.SeedSequence``),
+so the test day ``low`` gets the same one-minute wind whichever controller, process or order asks.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import functools
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Protocol
+
+import numpy as np
+import pandas as pd
+
+from sb3_wsis.data.cleaning import CleanedRecord, clean_record
+from sb3_wsis.data.record import MET_MAST_SOURCE, cached_cleaned_met_mast
+from sb3_wsis.data.synthesis import DEFAULT_RHO, DEFAULT_SIGMA_RATIO, Method, Turbulence, to_minutes
+from sb3_wsis.data.user_csv import load_user_csv
+from sb3_wsis.errors import ConfigError, DataError
+
+#: Test-day names and the percentile of the valid daily means each is nearest to.
+TEST_PERCENTILES: Mapping[str, float] = MappingProxyType(
+    {"low": 10.0, "moderate-1": 40.0, "moderate-2": 60.0, "high": 90.0}
+)
+#: Percentiles of the valid daily means the validation days are nearest to.
+VALIDATION_PERCENTILES = (15.0, 30.0, 45.0, 55.0, 70.0, 85.0)
+#: Keywords of :func:`resolve_days` for the three sets.
+SET_NAMES = ("test", "validation", "train")
+
+_ISO_DATE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
+
+
+@dataclass(frozen=True, eq=False)
+class WindDay:
+    """One day (or any stretch) of one-minute wind.
+
+    The arrays are stored as read-only copies.
+
+    :param name: how the day is called (``low``, ``2016-05-01``, ...)
+    :param date: calendar day, ``None`` for a synthetic sequence
+    :param speed: one-minute mean speed at hub height, m/s
+    :param direction: one-minute mean direction, degrees in [0, 360) (NaN throughout when the
+        source has no direction)
+    :param price: electricity price of each minute, $/MWh, from a user's CSV; ``None`` when the
+        source has none (the config's constant price applies)
+    :param source: where the wind comes from and how it was synthesised
+    """
+
+    name: str
+    date: dt.date | None
+    speed: np.ndarray
+    direction: np.ndarray
+    price: np.ndarray | None
+    source: str
+
+    def __post_init__(self) -> None:
+        arrays = {"speed": self.speed, "direction": self.direction}
+        if self.price is not None:
+            arrays["price"] = self.price
+        for key, value in arrays.items():
+            array = np.array(value, dtype=float)
+            if array.ndim != 1 or array.size != np.size(self.speed):
+                raise DataError(f"day '{self.name}': {key} must be 1-D with one value per minute")
+            array.flags.writeable = False
+            object.__setattr__(self, key, array)
+
+    @property
+    def n_minutes(self) -> int:
+        """Number of minutes in the day."""
+        return int(self.speed.size)
+
+
+@dataclass(frozen=True)
+class DayCatalog:
+    """The test, validation and training days of a cleaned record.
+
+    Build it with :meth:`from_record`; :func:`catalog` gives the shipped record's.
+
+    :param record: the cleaned record the days come from (shared, read-only)
+    :param test_days: the four test days by name, in the order ``low``, ``moderate-1``,
+        ``moderate-2``, ``high``
+    :param validation_days: the six validation days, in percentile order
+    :param train_days: the training pool, in calendar order (some days may lack a valid direction)
+    :param source: how the record is named in messages and :attr:`WindDay.source`
+    """
+
+    record: CleanedRecord = field(repr=False)
+    test_days: Mapping[str, dt.date]
+    validation_days: tuple[dt.date, ...]
+    train_days: tuple[dt.date, ...]
+    source: str = MET_MAST_SOURCE
+
+    @classmethod
+    def from_record(cls, record: CleanedRecord, *, source: str = MET_MAST_SOURCE) -> DayCatalog:
+        """Split the valid days of ``record`` by the rule of :mod:`sb3_wsis.data.days`.
+
+        :param record: a cleaned record with at least ten valid days
+        :param source: how to name the record
+        :return: the catalog
+        :raises DataError: fewer than ten valid days
+        """
+        valid = record.days.loc[record.days["valid"], "mean_speed"]
+        needed = len(TEST_PERCENTILES) + len(VALIDATION_PERCENTILES)
+        if len(valid) < needed:
+            raise DataError(f"{source} has {len(valid)} valid days; splitting it needs at least {needed}")
+        dates = list(valid.index)
+        means = valid.to_numpy(dtype=float)
+        # Days without a valid direction cannot be evaluation days: they start out as taken.
+        taken = set(dates) - set(record.direction_dates)
+        test = {
+            name: _nearest(dates, means, float(np.percentile(means, p)), taken)
+            for name, p in TEST_PERCENTILES.items()
+        }
+        near_test = {d + dt.timedelta(days=offset) for d in test.values() for offset in (-1, 0, 1)}
+        taken |= near_test
+        validation = tuple(
+            _nearest(dates, means, float(np.percentile(means, p)), taken) for p in VALIDATION_PERCENTILES
+        )
+        excluded = near_test | set(validation)
+        train = tuple(d for d in dates if d not in excluded)
+        return cls(
+            record=record,
+            test_days=MappingProxyType(test),
+            validation_days=validation,
+            train_days=train,
+            source=source,
+        )
+
+    @property
+    def valid_dates(self) -> list[dt.date]:
+        """Every valid day of the record, in calendar order."""
+        return self.record.valid_dates
+
+    @property
+    def train_days_with_direction(self) -> tuple[dt.date, ...]:
+        """The training days whose direction is valid: the pool when the measured direction is used."""
+        with_direction = set(self.record.direction_dates)
+        return tuple(d for d in self.train_days if d in with_direction)
+
+    def mean_speed(self, date: dt.date) -> float:
+        """Daily mean speed of a day of the record, m/s.
+
+        :param date: calendar day
+        :return: mean of the cleaned 10-minute speeds of the day, m/s
+        """
+        return float(self.record.days.loc[date, "mean_speed"])
+
+
+def _nearest(dates: list[dt.date], means: np.ndarray, target: float, taken: set[dt.date]) -> dt.date:
+    """The earliest untaken day whose mean is nearest ``target``; marks it taken."""
+    distance = np.abs(means - target)
+    distance[[d in taken for d in dates]] = np.inf
+    chosen = dates[int(np.argmin(distance))]  # argmin returns the first, i.e. earliest, minimum
+    taken.add(chosen)
+    return chosen
+
+
+@functools.lru_cache(maxsize=1)
+def catalog() -> DayCatalog:
+    """The day catalog of the shipped met-mast record (built once per process).
+
+    :return: the shared, read-only :class:`DayCatalog`
+    """
+    return DayCatalog.from_record(cached_cleaned_met_mast())
+
+
+def day_seed(base_seed: int, date: dt.date | str) -> np.random.Generator:
+    """The turbulence generator of one evaluation day.
+
+    ``numpy.random.default_rng(SeedSequence([base_seed, date.toordinal()]))``: it depends on the base
+    seed and the date only, so every controller, process and evaluation order sees the same day.
+
+    :param base_seed: non-negative integer (the config's ``data.seed``)
+    :param date: calendar day (a :class:`datetime.date` or ``YYYY-MM-DD``)
+    :return: a fresh generator
+    :raises ConfigError: a negative or non-integer seed
+    """
+    if isinstance(base_seed, bool) or not isinstance(base_seed, int | np.integer) or base_seed < 0:
+        raise ConfigError(f"seed: must be a non-negative integer, got {base_seed!r}")
+    return np.random.default_rng(np.random.SeedSequence([int(base_seed), _as_date(date).toordinal()]))
+
+
+#: Alias of :func:`day_seed`.
+day_rng = day_seed
+
+
+def _as_date(value: dt.date | str) -> dt.date:
+    if isinstance(value, dt.datetime):
+        return value.date()
+    if isinstance(value, dt.date):
+        return value
+    try:
+        return dt.date.fromisoformat(str(value))
+    except ValueError:
+        raise DataError(f"day '{value}' is not a calendar date; write it as YYYY-MM-DD") from None
+
+
+def build_day(
+    catalog_or_record: DayCatalog | CleanedRecord,
+    date: dt.date | str,
+    *,
+    method: Method = "linear",
+    turbulence: Turbulence = "none",
+    rng: np.random.Generator | None = None,
+    rho: float = DEFAULT_RHO,
+    sigma_ratio: float = DEFAULT_SIGMA_RATIO,
+    name: str | None = None,
+    source: str | None = None,
+    require_direction: bool = False,
+) -> WindDay:
+    """Synthesise one valid day of a cleaned record to one-minute wind (1440 minutes).
+
+    A one-minute record is used as is. A price column is held constant over each record's minutes.
+    A day without a valid direction (``direction_valid`` false in the record's ``days``) gets NaN
+    directions throughout, never a partial series, unless ``require_direction`` makes it an error.
+
+    :param catalog_or_record: a :class:`DayCatalog` or a cleaned record
+    :param date: the calendar day (a :class:`datetime.date` or ``YYYY-MM-DD``)
+    :param method: baseline, see :func:`~sb3_wsis.data.synthesis.to_minutes`
+    :param turbulence: ``none`` or ``ar1``
+    :param rng: generator of the turbulence (required for ``ar1``; see :func:`day_seed`)
+    :param rho: lag-one-minute autocorrelation of the turbulence
+    :param sigma_ratio: standard deviation of the minutes within a block over the block's measured one
+    :param name: name of the day (default: the ISO date)
+    :param source: how to name the record (default: the catalog's, or ``the record``)
+    :param require_direction: raise for a day without a valid direction (when the measured
+        direction is used)
+    :return: the day
+    :raises DataError: the date is not in the record or was excluded by the cleaning
+    :raises TypeError: the first argument is not a catalog or a cleaned record
+    """
+    if isinstance(catalog_or_record, DayCatalog):
+        record, label = catalog_or_record.record, catalog_or_record.source
+    elif isinstance(catalog_or_record, CleanedRecord):
+        record, label = catalog_or_record, "the record"
+    else:
+        raise TypeError(
+            "build_day(catalog_or_record, date, *, method=..., turbulence=..., rng=...): the first "
+            f"argument must be a DayCatalog (e.g. catalog()) or a CleanedRecord, "
+            f"got {type(catalog_or_record).__name__}"
+        )
+    label = source or label
+    day = _as_date(date)
+    rows = record.day_frame(day, source=label)
+    record.require_valid(day, source=label, direction=require_direction)
+    k = record.interval_minutes
+    direction_ok = bool(record.days.loc[day, "direction_valid"])
+    blocks_direction = rows["direction"].to_numpy(dtype=float) if direction_ok else np.full(len(rows), np.nan)
+    speed, direction = to_minutes(
+        rows["speed"].to_numpy(dtype=float),
+        rows["speed_std"].to_numpy(dtype=float),
+        blocks_direction,
+        block_minutes=k,
+        method=method,
+        turbulence=turbulence,
+        rho=rho,
+        sigma_ratio=sigma_ratio,
+        rng=rng,
+    )
+    price = np.repeat(rows["price"].to_numpy(dtype=float), k) if "price" in rows else None
+    how = "as recorded" if k == 1 else f"{method} from {k}-minute means, turbulence {turbulence}"
+    if not direction_ok:
+        how += ", direction unknown"
+    return WindDay(
+        name=name or day.isoformat(),
+        date=day,
+        speed=speed,
+        direction=direction,
+        price=price,
+        source=f"{label}, {how}",
+    )
+
+
+class SynthesisSettings(Protocol):
+    """What :func:`resolve_days` reads from a config section (e.g. the environment's ``data``)."""
+
+    interpolation: str
+    turbulence: str
+    rho: float
+    sigma_ratio: float
+    seed: int
+
+
+def _looks_like_path(spec: str, names: set[str]) -> bool:
+    """A CSV path rather than names: path-like text, or an existing file that is not a day name."""
+    if not spec or all(t.strip().lower() in names or _ISO_DATE.match(t.strip()) for t in spec.split(",")):
+        return False
+    return (
+        "/" in spec
+        or "\\" in spec
+        or spec.lower().endswith((".csv", ".csv.gz", ".txt"))
+        or Path(spec).is_file()
+    )
+
+
+def _allowed(cat: DayCatalog) -> str:
+    return (
+        f"allowed: {', '.join(SET_NAMES)}, the test days {', '.join(cat.test_days)}, dates YYYY-MM-DD of "
+        f"valid days between {cat.record.first_date.isoformat()} and {cat.record.last_date.isoformat()} "
+        f"(comma-separated), or the path of a CSV file"
+    )
+
+
+def _named_dates(spec: str, cat: DayCatalog) -> list[tuple[str, dt.date]]:
+    """Turn a day specification into (name, date) pairs of the catalog."""
+    chosen: list[tuple[str, dt.date]] = []
+    tokens = [t.strip() for t in spec.split(",")]
+    for token in tokens:
+        key = token.lower()
+        if key == "test":
+            chosen.extend(cat.test_days.items())
+        elif key == "validation":
+            chosen.extend((d.isoformat(), d) for d in cat.validation_days)
+        elif key == "train":
+            chosen.extend((d.isoformat(), d) for d in cat.train_days)
+        elif key in cat.test_days:
+            chosen.append((key, cat.test_days[key]))
+        elif _ISO_DATE.match(key):
+            day = _as_date(key)
+            cat.record.require_valid(day, source=cat.source)
+            chosen.append((key, day))
+        else:
+            shown = f"'{token}'" + (f" in '{spec}'" if len(tokens) > 1 else "")
+            raise DataError(f"unknown day {shown}; {_allowed(cat)}")
+    return chosen
+
+
+def resolve_days(
+    spec: str,
+    settings: SynthesisSettings | None = None,
+    *,
+    day_catalog: DayCatalog | None = None,
+    method: Method | None = None,
+    turbulence: Turbulence | None = None,
+    rho: float | None = None,
+    sigma_ratio: float | None = None,
+    base_seed: int | None = None,
+    require_direction: bool | None = None,
+) -> list[WindDay]:
+    """The days a specification names, synthesised to one-minute wind.
+
+    ``spec`` is ``test`` (the four test days, named ``low`` .. ``high``), ``validation``, ``train``,
+    a comma-separated list of test-day names and ISO dates (``low,2016-05-01``), or the path of a
+    user's CSV (:func:`~sb3_wsis.data.user_csv.load_user_csv`): every valid day of the file becomes
+    a day named by its date; a one-minute file is used as is. With ``ar1`` turbulence each day's
+    generator is :func:`day_seed` of the base seed and its date.
+
+    :param spec: the specification
+    :param settings: an object with ``interpolation``, ``turbulence``, ``rho``, ``sigma_ratio`` and
+        ``seed`` attributes (the environment config's ``data`` section); keywords override it
+    :param day_catalog: the catalog of named days (default: the shipped record's, :func:`catalog`)
+    :param method: baseline (default ``linear``)
+    :param turbulence: ``none`` (default) or ``ar1``
+    :param rho: lag-one-minute autocorrelation of the turbulence (default 0.43)
+    :param sigma_ratio: one-minute over block standard deviation (default 0.65)
+    :param base_seed: base of the per-day turbulence seeds (default 0), non-negative
+    :param require_direction: every day must have a valid direction (default: when ``settings``
+        has ``direction == 'measured'``)
+    :return: the days, in the order the specification names them
+    :raises DataError: an unknown name, a date outside the record or excluded by the cleaning, a
+        malformed CSV or one without a valid day
+    """
+    # getattr(None, name, default) is the default, so settings=None needs no special case.
+    options = {
+        "method": _setting(method, settings, "interpolation", "linear"),
+        "turbulence": _setting(turbulence, settings, "turbulence", "none"),
+        "rho": _setting(rho, settings, "rho", DEFAULT_RHO),
+        "sigma_ratio": _setting(sigma_ratio, settings, "sigma_ratio", DEFAULT_SIGMA_RATIO),
+    }
+    seed = _setting(base_seed, settings, "seed", 0)
+    if require_direction is None:
+        require_direction = getattr(settings, "direction", "fixed") == "measured"
+    text = str(spec).strip()
+    names = {*SET_NAMES, *TEST_PERCENTILES}
+    if _looks_like_path(text, names):
+        cat = user_catalog(text)
+        pairs = [(d.isoformat(), d) for d in cat.valid_dates]
+    else:
+        cat = day_catalog if day_catalog is not None else catalog()
+        if not text:
+            raise DataError(f"no days given; {_allowed(cat)}")
+        pairs = _named_dates(text, cat)
+
+    def rng_for(day: dt.date) -> np.random.Generator | None:
+        return day_seed(seed, day) if options["turbulence"] == "ar1" else None
+
+    return [
+        build_day(cat, day, name=name, rng=rng_for(day), require_direction=require_direction, **options)
+        for name, day in pairs
+    ]
+
+
+def _setting(explicit: object, settings: object, attribute: str, default: object) -> object:
+    return explicit if explicit is not None else getattr(settings, attribute, default)
+
+
+def user_catalog(path: str | Path) -> DayCatalog:
+    """A user's CSV loaded and cleaned, as a catalog without test/validation/train split.
+
+    :param path: the CSV file
+    :return: a catalog whose ``valid_dates`` are the file's usable days (its sets are empty)
+    :raises DataError: a malformed file, or a file without a single valid day
+    """
+    frame = load_user_csv(path)
+    record = clean_record(frame)
+    label = f"user CSV {Path(path).name}"
+    if not record.valid_dates:
+        reasons = "; ".join(f"{d.isoformat()}: {r}" for d, r in record.days["reason"].head(3).items())
+        raise DataError(f"{path}: no day is complete after cleaning ({len(record.days)} days; {reasons})")
+    return DayCatalog(
+        record=record, test_days=MappingProxyType({}), validation_days=(), train_days=(), source=label
+    )
+
+
+def split_table(cat: DayCatalog | None = None) -> pd.DataFrame:
+    """The test and validation days with their daily mean speeds (the table of ``docs/data.md``).
+
+    :param cat: the catalog (default: the shipped record's)
+    :return: one row per day: ``set``, ``name``, ``date``, ``mean_speed`` (m/s)
+    """
+    cat = cat or catalog()
+    rows = [("test", n, d, cat.mean_speed(d)) for n, d in cat.test_days.items()]
+    rows += [("validation", d.isoformat(), d, cat.mean_speed(d)) for d in cat.validation_days]
+    return pd.DataFrame(rows, columns=["set", "name", "date", "mean_speed"])
+
+
+__all__ = [
+    "SET_NAMES",
+    "TEST_PERCENTILES",
+    "VALIDATION_PERCENTILES",
+    "DayCatalog",
+    "SynthesisSettings",
+    "WindDay",
+    "build_day",
+    "catalog",
+    "day_rng",
+    "day_seed",
+    "resolve_days",
+    "split_table",
+    "user_catalog",
+]

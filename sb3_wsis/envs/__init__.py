@@ -1,0 +1,30 @@
+"""Gymnasium environments over the plant simulator, and their configuration.
+
+Registered when :mod:`sb3_wsis` is imported:
+
+- ``sb3_wsis/WSIS-v0``: joint single-agent environment (:class:`WSISJointEnv`);
+- ``sb3_wsis/WSISLower-v0``: battery agent (:class:`WSISLowerEnv`);
+- ``sb3_wsis/WSISUpper-v0``: farm agent (:class:`WSISUpperEnv`).
+"""
+
+from sb3_wsis.envs.config import WSISConfig, dump_config, load_config, preset
+from sb3_wsis.envs.joint import WSISJointEnv
+from sb3_wsis.envs.lower import WSISLowerEnv
+from sb3_wsis.envs.plant import RECORD_KEYS, Plant, WindSeries
+from sb3_wsis.envs.upper import WSISUpperEnv
+from sb3_wsis.registration import ENV_IDS, register_envs
+
+__all__ = [
+    "ENV_IDS",
+    "RECORD_KEYS",
+    "Plant",
+    "WSISConfig",
+    "WSISJointEnv",
+    "WSISLowerEnv",
+    "WSISUpperEnv",
+    "WindSeries",
+    "dump_config",
+    "load_config",
+    "preset",
+    "register_envs",
+]

@@ -1,0 +1,149 @@
+"""Shared machinery of the Gymnasium views over the plant simulator.
+
+:class:`WSISEnv` owns the config, the :class:`~sb3_wsis.envs.plant.Plant`, the days and the
+scalings; subclasses define the spaces and the template methods :meth:`WSISEnv._start` (the
+episode's first decisions) and :meth:`WSISEnv.step`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from sb3_wsis.controllers.base import BaseController, EpisodeContext
+from sb3_wsis.data.days import WindDay
+from sb3_wsis.envs.config import WSISConfig, load_config
+from sb3_wsis.envs.days import DaySource, to_series
+from sb3_wsis.envs.plant import Plant
+from sb3_wsis.envs.spaces import ActionScaling, ObservationScales
+from sb3_wsis.errors import ConfigError
+
+ConfigLike = WSISConfig | str | Path | Mapping[str, Any] | None
+
+
+def resolve_config(config: ConfigLike, overrides: Mapping[str, Any] | None = None) -> WSISConfig:
+    """A :class:`WSISConfig` from a config, a preset name, a YAML path or a nested mapping.
+
+    :param config: what the user gave (``None`` is the default preset).
+    :param overrides: dotted keys applied last.
+    """
+    if isinstance(config, WSISConfig):
+        resolved = config
+    elif isinstance(config, Mapping):
+        resolved = WSISConfig.from_dict(config, base=load_config(None) if "preset" not in config else None)
+    elif config is None or isinstance(config, str | Path):
+        resolved = load_config(config)
+    else:
+        raise ConfigError(
+            f"config: must be a WSISConfig, a preset name, a YAML path or a mapping, got {config!r}"
+        )
+    return resolved.replace(**dict(overrides)) if overrides else resolved
+
+
+class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """Base class of the WSIS environments.
+
+    :param config: config, preset name, YAML path or mapping (default: the realistic preset).
+    :param days: the days to play, see :class:`~sb3_wsis.envs.days.DaySource`.
+    :param config_overrides: dotted keys applied to the config, e.g. ``{"reward.beta1": 1}``.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+
+    def __init__(
+        self,
+        config: ConfigLike = None,
+        days: str | Sequence[WindDay] = "train",
+        config_overrides: Mapping[str, Any] | None = None,
+    ) -> None:
+        super().__init__()
+        self.config = resolve_config(config, config_overrides)
+        self.plant = Plant(self.config)
+        self.scales = ObservationScales.from_config(self.config)
+        self.scaling = ActionScaling.from_config(self.config)
+        self.days = DaySource(self.config, days)
+        self.n_turbines = self.plant.n
+        self.f = self.config.episode.f
+        r = self.config.reward
+        self._beta1, self._beta2, self._kappa, self._scale = r.beta1, r.beta2, r.kappa, r.scale
+        self.context: EpisodeContext | None = None
+
+    # -- observations ---------------------------------------------------------------------------
+    def upper_observation(self) -> NDArray[np.float32]:
+        """``[U, phi, Pr]`` of the current minute, normalised (seed section 3.2.1)."""
+        u, phi, price = self.plant.wind()
+        s = self.scales
+        return np.array([u / s.wind, s.direction(phi), price / s.price], dtype=np.float32)
+
+    def lower_observation(self) -> NDArray[np.float32]:
+        """``[U, phi, Pr, P_G(t-1), P_W(t), soc]`` of the current minute, normalised (section 3.2.2)."""
+        plant = self.plant
+        u, phi, price = plant.wind()
+        s = self.scales
+        return np.array(
+            [
+                u / s.wind,
+                s.direction(phi),
+                price / s.price,
+                plant.p_grid_prev / s.power,
+                plant.farm_power() / s.power,
+                plant.energy / self.config.battery.capacity,
+            ],
+            dtype=np.float32,
+        )
+
+    def _box(self, size: int, bound: float) -> gym.spaces.Box:
+        return gym.spaces.Box(-bound, bound, shape=(size,), dtype=np.float32)
+
+    def _obs_space(self, size: int) -> gym.spaces.Box:
+        return self._box(size, self.scales.power_bound)
+
+    # -- rewards -----------------------------------------------------------------------------
+    def lower_reward(self, record: Mapping[str, Any]) -> float:
+        """Reward of the battery agent for one minute, Eqs. (28)-(29), scaled.
+
+        ``Pr * P_G * dt - C_deg - beta1 * P_VG - beta2 * G_L``: Eq. (28)'s
+        ``-[C_deg + Pr (P_B - P_W)]`` with the price term in dollars of the minute.
+        """
+        return self._scale * (
+            record["revenue"] - record["C_deg"] - self._beta1 * record["P_VG"] - self._beta2 * record["G_L"]
+        )
+
+    # -- episodes ------------------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Start an episode: draw the day (and start minute), reset the plant and inner controllers.
+
+        :param seed: seeds the environment's generator (training days and turbulence).
+        :param options: ``day`` (name or index of a fixed day) and ``start`` (minute).
+        """
+        super().reset(seed=seed)
+        day, start = self.days.draw(self.np_random, options)
+        series = to_series(day, self.config, start)
+        self.context = EpisodeContext(config=self.config, series=series, day=day.name)
+        self.plant.reset(series)
+        obs = self._start(self.context)
+        return obs, {"day": day.name, "start": start, "minutes": len(series)}
+
+    def _start(self, context: EpisodeContext) -> NDArray[np.float32]:
+        """Reset inner controllers, take the first decisions, return the first observation."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _inner(
+        controller: BaseController | None, default: type[BaseController], level: str
+    ) -> BaseController:
+        if controller is None:
+            return default()
+        if not isinstance(controller, BaseController) or controller.level != level:
+            raise ConfigError(
+                f"expected a controller of the {level} level, got {controller!r}"
+                " (wrap learned policies with sb3_wsis.controllers.policy_controller)"
+            )
+        return controller

@@ -1,0 +1,694 @@
+"""Validated configuration of the wind storage integrated system.
+
+Every quantity of the plant, the economics, the rewards and the episodes lives in one of the
+frozen dataclasses below, grouped under :class:`WSISConfig`. Configs are built from presets
+(:func:`preset`), from YAML (:func:`load_config`) or from nested mappings
+(:meth:`WSISConfig.from_dict`); every path validates at the boundary. An unknown key, a wrong
+type, an out-of-range value or an inconsistent combination raises :class:`~sb3_wsis.errors.ConfigError`
+with one message naming the dotted key and what is allowed.
+
+Units: MW, MWh, minutes, m, m/s, degrees, $ and $/MWh. The time step is one minute
+(``dt = 1/60`` h) throughout, as in the seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin, get_type_hints
+
+import yaml
+
+from sb3_wsis.errors import ConfigError
+
+#: Length of one simulation step in hours (one minute).
+DT_HOURS = 1.0 / 60.0
+
+
+def _check(ok: bool, key: str, allowed: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"config key '{key}': must be {allowed}, got {value!r}")
+
+
+class _Section:
+    """Mixin of the config dataclasses: validation of ranges and consistency after type checks."""
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` if a value is out of range; ``prefix`` is the dotted path."""
+
+
+@dataclass(frozen=True)
+class TurbineConfig(_Section):
+    """One turbine type, actuator-disk model (seed Eqs. 1-4).
+
+    :param diameter: rotor diameter D (m), seed 100.
+    :param air_density: rho (kg/m^3), seed 1.2.
+    :param power_scale: multiplier on the actuator-disk power ("Powerscale" of Table 1), seed 0.95.
+    :param yaw: yaw angle (deg) in ``Cp = 4a(cos(yaw) - a)^2``; 0 in all experiments.
+    :param cut_in: cut-in free-stream speed U_min (m/s), Eq. (2).
+    :param cut_out: cut-out free-stream speed U_max (m/s), Eq. (2).
+    :param rated_power: rated power of one turbine (MW); ``None`` is the seed's uncapped disk.
+        With a rating, the turbine sheds power in region 3 by lowering its effective induction
+        (``a_eff``), which also weakens its wake.
+    """
+
+    diameter: float = 100.0
+    air_density: float = 1.2
+    power_scale: float = 0.95
+    yaw: float = 0.0
+    cut_in: float = 3.0
+    cut_out: float = 25.0
+    rated_power: float | None = None
+
+    def validate(self, prefix: str) -> None:
+        _check(self.diameter > 0, f"{prefix}.diameter", "> 0 m", self.diameter)
+        _check(0 < self.air_density < 3, f"{prefix}.air_density", "in (0, 3) kg/m^3", self.air_density)
+        _check(0 < self.power_scale <= 1.5, f"{prefix}.power_scale", "in (0, 1.5]", self.power_scale)
+        _check(-45 <= self.yaw <= 45, f"{prefix}.yaw", "in [-45, 45] degrees", self.yaw)
+        _check(self.cut_in >= 0, f"{prefix}.cut_in", ">= 0 m/s", self.cut_in)
+        _check(
+            self.cut_out > self.cut_in,
+            f"{prefix}.cut_out",
+            f"> cut_in ({self.cut_in} m/s)",
+            self.cut_out,
+        )
+        if self.rated_power is not None:
+            _check(self.rated_power > 0, f"{prefix}.rated_power", "> 0 MW or null", self.rated_power)
+
+    @property
+    def area(self) -> float:
+        """Swept rotor area A_r (m^2)."""
+        return math.pi * self.diameter**2 / 4.0
+
+
+@dataclass(frozen=True)
+class FarmConfig(_Section):
+    """Layout of the farm.
+
+    Either a straight row (``n_turbines`` at ``spacing`` rotor diameters, aligned with wind
+    coming from ``orientation``), or explicit coordinates ``x``/``y`` in metres (east, north).
+
+    :param n_turbines: number of turbines of the generated row (ignored when ``x`` is given).
+    :param spacing: spacing of the generated row, in rotor diameters.
+    :param orientation: direction (deg, meteorological: where the wind comes from) along which
+        the generated row is aligned; turbine 0 is the most upstream one for that direction.
+    :param x: explicit east coordinates (m), one per turbine.
+    :param y: explicit north coordinates (m), one per turbine.
+    """
+
+    n_turbines: int = 6
+    spacing: float = 5.0
+    orientation: float = 270.0
+    x: tuple[float, ...] | None = None
+    y: tuple[float, ...] | None = None
+
+    def validate(self, prefix: str) -> None:
+        _check(1 <= self.n_turbines <= 200, f"{prefix}.n_turbines", "an integer in [1, 200]", self.n_turbines)
+        _check(self.spacing > 0, f"{prefix}.spacing", "> 0 rotor diameters", self.spacing)
+        _check(0 <= self.orientation <= 360, f"{prefix}.orientation", "in [0, 360] degrees", self.orientation)
+        if (self.x is None) != (self.y is None):
+            raise ConfigError(f"config key '{prefix}.x'/'{prefix}.y': give both coordinate lists or neither")
+        if self.x is not None and self.y is not None:
+            _check(
+                len(self.x) == len(self.y) and len(self.x) >= 1,
+                f"{prefix}.y",
+                f"a list as long as {prefix}.x ({len(self.x)})",
+                list(self.y),
+            )
+            for name, values in (("x", self.x), ("y", self.y)):
+                for v in values:
+                    _check(math.isfinite(v), f"{prefix}.{name}", "finite coordinates in metres", v)
+
+    def coordinates(self, diameter: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Turbine coordinates (m): the explicit ones, or those of the generated row.
+
+        :param diameter: rotor diameter (m), the unit of ``spacing``.
+        :return: ``(x, y)`` east and north coordinates.
+        """
+        if self.x is not None and self.y is not None:
+            return tuple(self.x), tuple(self.y)
+        theta = math.radians(self.orientation)
+        # The wind from `orientation` blows towards (-sin, -cos): place turbines downstream.
+        ux, uy = -math.sin(theta), -math.cos(theta)
+        step = self.spacing * diameter
+        xs = tuple(round(k * step * ux, 9) + 0.0 for k in range(self.n_turbines))
+        ys = tuple(round(k * step * uy, 9) + 0.0 for k in range(self.n_turbines))
+        return xs, ys
+
+    def count(self) -> int:
+        """Number of turbines."""
+        return len(self.x) if self.x is not None else self.n_turbines
+
+
+@dataclass(frozen=True)
+class WakeConfig(_Section):
+    """Jensen (Park) top-hat wake, seed Eqs. (5)-(6).
+
+    :param k: wake expansion coefficient, seed 0.08.
+    :param combination: how deficits of several upstream turbines combine: ``rss`` (root sum of
+        squares, Katic et al. 1986, default), ``linear`` or ``max``.
+    :param overlap: ``hub`` (the seed's top-hat test at the downstream hub point) or ``area``
+        (exact fraction of the downstream rotor inside the wake).
+    :param advection_delay: a change of induction at turbine i reaches turbine j only after
+        ``x_ij / U`` (rounded to whole minutes).
+    :param direction_resolution: bin width (deg) of the wake geometry; coefficients are
+        precomputed per bin so a direction change costs a table lookup.
+    :param enabled: ``False`` switches the wake effect off (each turbine sees the free stream).
+    """
+
+    k: float = 0.08
+    combination: Literal["rss", "linear", "max"] = "rss"
+    overlap: Literal["hub", "area"] = "hub"
+    advection_delay: bool = False
+    direction_resolution: float = 1.0
+    enabled: bool = True
+
+    def validate(self, prefix: str) -> None:
+        _check(0 < self.k < 1, f"{prefix}.k", "in (0, 1)", self.k)
+        _check(
+            0.01 <= self.direction_resolution <= 30 and (360 / self.direction_resolution).is_integer(),
+            f"{prefix}.direction_resolution",
+            "a divisor of 360 in [0.01, 30] degrees",
+            self.direction_resolution,
+        )
+
+
+@dataclass(frozen=True)
+class BatteryConfig(_Section):
+    """Battery energy storage, seed Eqs. (7)-(9).
+
+    :param capacity: nameplate energy (MWh), seed 6.
+    :param e_min: lowest allowed stored energy E_min (MWh).
+    :param e_max: highest allowed stored energy E_max (MWh).
+    :param e_initial: stored energy at the start of an episode (MWh).
+    :param p_charge_max: charging power limit P_ch_max (MW).
+    :param p_discharge_max: discharging power limit P_dis_max (MW).
+    :param eta_charge: charging efficiency eta_ch, seed 0.98.
+    :param eta_discharge: discharging efficiency eta_dis, seed 0.98.
+    :param enabled: ``False`` removes the battery (P_B = 0 always).
+    """
+
+    capacity: float = 6.0
+    e_min: float = 0.6
+    e_max: float = 5.4
+    e_initial: float = 3.0
+    p_charge_max: float = 3.0
+    p_discharge_max: float = 3.0
+    eta_charge: float = 0.98
+    eta_discharge: float = 0.98
+    enabled: bool = True
+
+    def validate(self, prefix: str) -> None:
+        _check(self.capacity > 0, f"{prefix}.capacity", "> 0 MWh", self.capacity)
+        _check(self.e_min >= 0, f"{prefix}.e_min", ">= 0 MWh", self.e_min)
+        _check(
+            self.e_max <= self.capacity,
+            f"{prefix}.e_max",
+            f"<= capacity ({self.capacity} MWh)",
+            self.e_max,
+        )
+        _check(self.e_min < self.e_max, f"{prefix}.e_min", f"< e_max ({self.e_max} MWh)", self.e_min)
+        _check(
+            self.e_min <= self.e_initial <= self.e_max,
+            f"{prefix}.e_initial",
+            f"in [e_min, e_max] = [{self.e_min}, {self.e_max}] MWh",
+            self.e_initial,
+        )
+        _check(self.p_charge_max >= 0, f"{prefix}.p_charge_max", ">= 0 MW", self.p_charge_max)
+        _check(self.p_discharge_max >= 0, f"{prefix}.p_discharge_max", ">= 0 MW", self.p_discharge_max)
+        _check(0 < self.eta_charge <= 1, f"{prefix}.eta_charge", "in (0, 1]", self.eta_charge)
+        _check(0 < self.eta_discharge <= 1, f"{prefix}.eta_discharge", "in (0, 1]", self.eta_discharge)
+
+    @property
+    def soc_range(self) -> tuple[float, float]:
+        """Energy window as a share of capacity."""
+        return self.e_min / self.capacity, self.e_max / self.capacity
+
+
+@dataclass(frozen=True)
+class DegradationConfig(_Section):
+    """Linearised degradation cost (Bordin et al. 2017), seed Eqs. (10)-(13).
+
+    ``K_deg = C_R / (L_T * RE)`` in $/MWh, charged on discharged energy (Eq. 13).
+
+    :param method: ``throughput`` (the lifetime throughput ``lifetime_throughput`` is given)
+        or ``table`` (``L_T = mean_n capacity * g_n * f_n`` from ``dod`` and ``cycles``).
+    :param replacement_cost: battery replacement cost C_R ($), seed 900.
+    :param lifetime_throughput: L_T (MWh) for ``method=throughput``; the seed's 1344 kWh.
+    :param round_trip_sqrt: RE, the square root of the round-trip efficiency, seed 0.89.
+    :param dod: depths of discharge g_n (fractions in (0, 1]) for ``method=table``.
+    :param cycles: cycles to failure f_n at each depth, for ``method=table``.
+    :param enabled: ``False`` sets K_deg to 0 (the seed's ablation "without degradation").
+    """
+
+    method: Literal["throughput", "table"] = "throughput"
+    replacement_cost: float = 900.0
+    lifetime_throughput: float = 1.344
+    round_trip_sqrt: float = 0.89
+    dod: tuple[float, ...] = ()
+    cycles: tuple[float, ...] = ()
+    enabled: bool = True
+
+    def validate(self, prefix: str) -> None:
+        _check(self.replacement_cost >= 0, f"{prefix}.replacement_cost", ">= 0 $", self.replacement_cost)
+        _check(0 < self.round_trip_sqrt <= 1, f"{prefix}.round_trip_sqrt", "in (0, 1]", self.round_trip_sqrt)
+        if self.method == "throughput":
+            _check(
+                self.lifetime_throughput > 0,
+                f"{prefix}.lifetime_throughput",
+                "> 0 MWh",
+                self.lifetime_throughput,
+            )
+        else:
+            _check(
+                len(self.dod) == len(self.cycles) and len(self.dod) > 0,
+                f"{prefix}.cycles",
+                f"a non-empty list as long as {prefix}.dod ({len(self.dod)})",
+                list(self.cycles),
+            )
+            for g in self.dod:
+                _check(0 < g <= 1, f"{prefix}.dod", "fractions in (0, 1]", g)
+            for c in self.cycles:
+                _check(c > 0, f"{prefix}.cycles", "positive cycle counts", c)
+
+
+@dataclass(frozen=True)
+class GridConfig(_Section):
+    """Grid connection, price and the fluctuation rule (seed Eqs. 14, 17-18, 21, 23-24).
+
+    :param price: constant on-grid price Pr ($/MWh), seed 300; a day's own price series
+        (from a user's CSV) replaces it.
+    :param ramp_limit: threshold P_FG,max on the one-minute change of P_G (MW/min), seed 3.
+    :param nu: slope of the violation penalty above the threshold (Eq. 23); the seed calls it
+        "relatively large" without a value: 10 is our choice.
+    :param window_minutes: length of the rolling window of the max-minus-min rule (minutes).
+    :param window_limit: limit of the max-minus-min of P_G in that window (MW), GB/T 19963 for
+        farms below 30 MW: 10 MW per 10 minutes.
+    """
+
+    price: float = 300.0
+    ramp_limit: float = 3.0
+    nu: float = 10.0
+    window_minutes: int = 10
+    window_limit: float = 10.0
+
+    def validate(self, prefix: str) -> None:
+        _check(self.price >= 0, f"{prefix}.price", ">= 0 $/MWh", self.price)
+        _check(self.ramp_limit > 0, f"{prefix}.ramp_limit", "> 0 MW/min", self.ramp_limit)
+        _check(self.nu >= 1, f"{prefix}.nu", ">= 1 (the penalty must stay convex)", self.nu)
+        _check(
+            1 <= self.window_minutes <= 120, f"{prefix}.window_minutes", "in [1, 120]", self.window_minutes
+        )
+        _check(self.window_limit > 0, f"{prefix}.window_limit", "> 0 MW", self.window_limit)
+
+
+@dataclass(frozen=True)
+class RewardConfig(_Section):
+    """Weights of the agents' rewards (seed Eqs. 26-29, Table 1).
+
+    :param beta1: weight of the violation penalty P_VG in the lower reward ($/MW), seed 5.
+    :param beta2: weight of the battery safety penalty G_L ($/MW), seed 10.
+    :param kappa: weight of the induction safety penalty G_U (per unit of induction), seed 10.
+    :param scale: factor applied to every reward the environments return (not to metrics);
+        1 keeps the seed's dollars.
+    """
+
+    beta1: float = 5.0
+    beta2: float = 10.0
+    kappa: float = 10.0
+    scale: float = 1.0
+
+    def validate(self, prefix: str) -> None:
+        for name in ("beta1", "beta2", "kappa"):
+            value = getattr(self, name)
+            _check(value >= 0, f"{prefix}.{name}", ">= 0", value)
+        _check(self.scale > 0, f"{prefix}.scale", "> 0", self.scale)
+
+
+@dataclass(frozen=True)
+class DataConfig(_Section):
+    """Where wind days come from and how 10-minute statistics become one-minute wind.
+
+    :param interpolation: ``linear`` (the seed's) or ``mean_preserving`` (keeps each
+        10-minute mean exactly).
+    :param turbulence: ``none`` (the seed's) or ``ar1`` (one-minute turbulence from the
+        measured 10-minute standard deviation, reference/wind-data.md).
+    :param rho: lag-one-minute autocorrelation of the AR(1) turbulence.
+    :param sigma_ratio: standard deviation of one-minute means over the 10-minute standard
+        deviation.
+    :param direction: ``measured`` (the record's direction) or ``fixed`` (``fixed_direction``
+        every minute, the seed's assumption).
+    :param fixed_direction: the direction (deg) used when ``direction=fixed``.
+    :param seed: base seed of the evaluation days' turbulence: every controller sees the same
+        test day.
+    """
+
+    interpolation: Literal["linear", "mean_preserving"] = "linear"
+    turbulence: Literal["none", "ar1"] = "none"
+    rho: float = 0.43
+    sigma_ratio: float = 0.65
+    direction: Literal["measured", "fixed"] = "fixed"
+    fixed_direction: float = 270.0
+    seed: int = 0
+
+    def validate(self, prefix: str) -> None:
+        _check(0 <= self.rho < 1, f"{prefix}.rho", "in [0, 1)", self.rho)
+        _check(0 <= self.sigma_ratio <= 2, f"{prefix}.sigma_ratio", "in [0, 2]", self.sigma_ratio)
+        _check(
+            0 <= self.fixed_direction <= 360,
+            f"{prefix}.fixed_direction",
+            "in [0, 360] degrees",
+            self.fixed_direction,
+        )
+        _check(self.seed >= 0, f"{prefix}.seed", "a non-negative integer", self.seed)
+
+
+@dataclass(frozen=True)
+class EpisodeConfig(_Section):
+    """Episodes and the agents' timing.
+
+    :param f: period of the upper level's decisions (minutes), seed 5.
+    :param minutes: length of an episode (minutes); one day by default.
+    :param random_start: when training, start at a random minute of the day drawn from the
+        training pool (the episode may then run into the next day of the pool).
+    :param induction_margin: the upper action box [-1, 1] maps to
+        ``[-m * 0.5, 0.5 * (1 + m)]``: a margin ``m > 0`` lets the agent ask for infeasible
+        inductions, which the safety rule (Eq. 25) clips and the kappa penalty (Eq. 27) charges.
+    """
+
+    f: int = 5
+    minutes: int = 1440
+    random_start: bool = False
+    induction_margin: float = 0.1
+
+    def validate(self, prefix: str) -> None:
+        _check(1 <= self.f <= 120, f"{prefix}.f", "an integer in [1, 120] minutes", self.f)
+        _check(
+            self.f <= self.minutes <= 1440,
+            f"{prefix}.minutes",
+            f"an integer in [f, 1440] = [{self.f}, 1440]",
+            self.minutes,
+        )
+        _check(
+            0 <= self.induction_margin <= 1, f"{prefix}.induction_margin", "in [0, 1]", self.induction_margin
+        )
+
+
+@dataclass(frozen=True)
+class WSISConfig(_Section):
+    """The whole system: plant, economics, rewards, data and episodes.
+
+    :param name: the preset this config started from (``seed``, ``realistic`` or ``custom``):
+        every result names it.
+    """
+
+    name: str = "custom"
+    turbine: TurbineConfig = field(default_factory=TurbineConfig)
+    farm: FarmConfig = field(default_factory=FarmConfig)
+    wake: WakeConfig = field(default_factory=WakeConfig)
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
+    degradation: DegradationConfig = field(default_factory=DegradationConfig)
+    grid: GridConfig = field(default_factory=GridConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    data: DataConfig = field(default_factory=DataConfig)
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+    def validate(self, prefix: str = "") -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, _Section):
+                value.validate(f.name)
+        self._validate_layout()
+
+    def _validate_layout(self) -> None:
+        xs, ys = self.farm.coordinates(self.turbine.diameter)
+        d = self.turbine.diameter
+        for i in range(len(xs)):
+            for j in range(i):
+                dist = math.hypot(xs[i] - xs[j], ys[i] - ys[j])
+                if dist < d:
+                    raise ConfigError(
+                        f"config key 'farm': turbines {j} and {i} are {dist:.1f} m apart, inside one "
+                        f"rotor diameter ({d} m); turbines must be at least one diameter apart"
+                    )
+
+    # -- conversion ---------------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base: WSISConfig | None = None) -> WSISConfig:
+        """Build a validated config from a nested mapping.
+
+        :param data: nested mapping (as read from YAML); a key ``preset`` names the preset it
+            overrides (default: ``base`` or the dataclass defaults).
+        :param base: config whose values the mapping overrides.
+        :return: the validated config.
+        """
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"config: must be a mapping of sections, got {type(data).__name__}")
+        data = dict(data)
+        if "preset" in data:
+            name = data.pop("preset")
+            if not isinstance(name, str) or name not in PRESETS:
+                raise ConfigError(f"config key 'preset': must be one of {sorted(PRESETS)}, got {name!r}")
+            base = preset(name)
+        base = base if base is not None else cls()
+        config = _merge(base, data, "")
+        assert isinstance(config, WSISConfig)
+        config.validate()
+        return config
+
+    def to_dict(self, resolved: bool = True) -> dict[str, Any]:
+        """Nested plain-Python mapping, suitable for YAML.
+
+        :param resolved: write the turbine coordinates explicitly (the run folder's config then
+            needs nothing else to rebuild the farm).
+        """
+        out = _to_plain(self)
+        if resolved:
+            xs, ys = self.farm.coordinates(self.turbine.diameter)
+            out["farm"]["x"], out["farm"]["y"] = list(xs), list(ys)
+            out["farm"]["n_turbines"] = len(xs)
+        return out
+
+    def replace(self, **overrides: Any) -> WSISConfig:
+        """A copy with dotted-key overrides, e.g. ``replace(**{"battery.e_max": 5.0})``.
+
+        :return: the validated copy.
+        """
+        nested: dict[str, Any] = {}
+        for dotted, value in overrides.items():
+            node = nested
+            parts = dotted.split(".")
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = value
+        return WSISConfig.from_dict(nested, base=self)
+
+    # -- derived quantities --------------------------------------------------------------------
+    @property
+    def n_turbines(self) -> int:
+        """Number of turbines."""
+        return self.farm.count()
+
+    @property
+    def capacity(self) -> float:
+        """Power scale of the farm (MW), used to normalise observations.
+
+        The nameplate capacity (n x rated power) when turbines are rated; for the seed's
+        uncapped actuator disk, the farm's no-wake power at 12 m/s with ``a = cos(yaw)/3``.
+        """
+        t = self.turbine
+        if t.rated_power is not None:
+            return self.n_turbines * t.rated_power
+        c = math.cos(math.radians(t.yaw))
+        cp = 16.0 * c**3 / 27.0
+        return self.n_turbines * t.power_scale * 0.5 * t.air_density * t.area * cp * 12.0**3 / 1e6
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (types.UnionType, typing.Union):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    if origin is tuple:
+        return f"a list of {_type_name(get_args(tp)[0])}"
+    if tp is type(None):
+        return "null"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(tp, str(tp))
+
+
+def _coerce(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the annotation ``tp``; numbers widen int -> float, lists -> tuples."""
+    origin = get_origin(tp)
+    if origin in (types.UnionType, typing.Union):
+        for option in get_args(tp):
+            try:
+                return _coerce(value, option, key)
+            except ConfigError:
+                continue
+        raise ConfigError(f"config key '{key}': must be {_type_name(tp)}, got {value!r}")
+    if tp is type(None):
+        if value is None:
+            return None
+    elif origin is Literal:
+        if value in get_args(tp):
+            return value
+    elif origin is tuple:
+        if isinstance(value, list | tuple):
+            return tuple(_coerce(v, get_args(tp)[0], key) for v in value)
+    elif tp is bool:
+        if isinstance(value, bool):
+            return value
+    elif tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+    elif tp is float:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            if not math.isfinite(float(value)):
+                raise ConfigError(f"config key '{key}': must be a finite number, got {value!r}")
+            return float(value)
+    elif tp is str and isinstance(value, str):
+        return value
+    raise ConfigError(f"config key '{key}': must be {_type_name(tp)}, got {value!r}")
+
+
+def _merge(base: Any, data: Mapping[str, Any], prefix: str) -> Any:
+    hints = get_type_hints(type(base))
+    names = [f.name for f in dataclasses.fields(base)]
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        dotted = f"{prefix}.{key}" if prefix else str(key)
+        if key not in names:
+            close = difflib.get_close_matches(str(key), names, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ConfigError(
+                f"config key '{dotted}': unknown key{hint}; allowed keys here: {', '.join(names)}"
+            )
+        tp = hints[key]
+        current = getattr(base, key)
+        if dataclasses.is_dataclass(current):
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"config key '{dotted}': must be a mapping, got {value!r}")
+            changes[key] = _merge(current, value, dotted)
+        else:
+            changes[key] = _coerce(value, tp, dotted)
+    return dataclasses.replace(base, **changes)
+
+
+def _to_plain(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple):
+        return [_to_plain(v) for v in obj]
+    return obj
+
+
+# -- presets ----------------------------------------------------------------------------------
+#: Direction (deg) the wind most often brings energy from in the shipped met-mast record
+#: (bin of the cube-weighted direction histogram); the realistic row is aligned with it so that
+#: the wake matters as much as in the seed's aligned row. See docs/configuration.md.
+PREVAILING_DIRECTION = 205.0
+
+
+def _seed() -> WSISConfig:
+    # Every value the seed gives (Table 1, section 4.1) plus documented choices for what it
+    # leaves open: six turbines at 5D in a row aligned with the fixed wind direction, a 3 MW
+    # battery with a 10-90 % energy window, cut-in 3 and cut-out 25 m/s.
+    return WSISConfig(
+        name="seed",
+        farm=FarmConfig(n_turbines=6, spacing=5.0, orientation=270.0),
+        data=DataConfig(interpolation="linear", turbulence="none", direction="fixed", fixed_direction=270.0),
+    )
+
+
+def _realistic() -> WSISConfig:
+    # The seed's economics with a real plant: 2.5 MW rated turbines (region 3 by effective
+    # induction), exact rotor-wake area overlap (no on/off jump of a whole wake as the measured
+    # direction drifts across a hub), one-minute turbulence from the 10-minute standard deviation, the
+    # measured direction, and a row aligned with the record's prevailing direction.
+    return WSISConfig(
+        name="realistic",
+        turbine=TurbineConfig(rated_power=2.5),
+        farm=FarmConfig(n_turbines=6, spacing=5.0, orientation=PREVAILING_DIRECTION),
+        wake=WakeConfig(overlap="area"),
+        data=DataConfig(interpolation="mean_preserving", turbulence="ar1", direction="measured"),
+    )
+
+
+PRESETS = {"seed": _seed, "realistic": _realistic}
+
+#: The preset experiments use unless told otherwise: it describes a real plant.
+DEFAULT_PRESET = "realistic"
+
+
+def preset(name: str) -> WSISConfig:
+    """A named preset: ``seed`` (the paper literally) or ``realistic`` (rated power, turbulence).
+
+    :param name: preset name.
+    :return: the validated config.
+    """
+    if name not in PRESETS:
+        raise ConfigError(f"preset: must be one of {sorted(PRESETS)}, got {name!r}")
+    config = PRESETS[name]()
+    config.validate()
+    return config
+
+
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> WSISConfig:
+    """Load a config from YAML (or a preset name), then apply dotted-key overrides.
+
+    :param path: a YAML file, a preset name, or ``None`` for :data:`DEFAULT_PRESET`.
+    :param overrides: dotted keys to values, applied last.
+    :return: the validated config.
+    """
+    if path is None:
+        config = preset(DEFAULT_PRESET)
+    elif str(path) in PRESETS:
+        config = preset(str(path))
+    else:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"config file '{p}': not found (give a YAML file or one of {sorted(PRESETS)})")
+        try:
+            data = yaml.safe_load(p.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"config file '{p}': not valid YAML ({exc})") from None
+        if not isinstance(data, Mapping):
+            raise ConfigError(
+                f"config file '{p}': must hold a mapping of sections, got {type(data).__name__}"
+            )
+        data = dict(data)
+        base = preset(data.pop("preset")) if isinstance(data.get("preset"), str) else None
+        if "preset" in data:
+            raise ConfigError(
+                f"config key 'preset': must be one of {sorted(PRESETS)}, got {data['preset']!r}"
+            )
+        config = WSISConfig.from_dict(data, base=base or preset(DEFAULT_PRESET))
+    if overrides:
+        config = config.replace(**dict(overrides))
+    return config
+
+
+def dump_config(config: WSISConfig, path: str | Path | None = None) -> str:
+    """Write the fully resolved config as YAML (turbine coordinates included).
+
+    :param config: the config.
+    :param path: where to write it atomically; ``None`` only returns the text.
+    :return: the YAML text.
+    """
+    text = yaml.safe_dump(config.to_dict(resolved=True), sort_keys=False)
+    if path is not None:
+        from sb3_wsis.common.io import atomic_write_text
+
+        atomic_write_text(Path(path), text)
+    return text

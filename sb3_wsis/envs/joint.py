@@ -1,0 +1,83 @@
+"""``sb3_wsis/WSIS-v0``: the seed's single-agent DDPG baseline (section 4.1, item 2)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sb3_wsis.controllers.base import EpisodeContext
+from sb3_wsis.data.days import WindDay
+from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.envs.spaces import JOINT_OBS
+
+
+class WSISJointEnv(WSISEnv):
+    """One agent sets ``[a_1..a_n, P_B]`` every ``f`` minutes and holds both for ``f`` minutes.
+
+    Observation: ``[U, phi, Pr, P_G(t-1), P_W(t-1), soc]`` at the decision minute, normalised.
+    Reward: the ``f`` minutes' lower rewards (Eqs. 28-29) minus the induction penalty (Eq. 27),
+    scaled. The held battery request is projected every minute. ``info`` is the last minute's
+    record, with all records under ``records``.
+    """
+
+    observation_names = JOINT_OBS
+
+    def __init__(
+        self,
+        config: ConfigLike = None,
+        days: str | Sequence[WindDay] = "train",
+        config_overrides: Mapping[str, Any] | None = None,
+    ) -> None:
+        super().__init__(config, days, config_overrides)
+        self.observation_space = self._obs_space(len(JOINT_OBS))
+        self.action_space = self._box(self.n_turbines + 1, 1.0)
+
+    def _start(self, context: EpisodeContext) -> NDArray[np.float32]:
+        self._p_w_prev = self.plant.farm_power()
+        return self._observe()
+
+    def _observe(self) -> NDArray[np.float32]:
+        plant = self.plant
+        s = self.scales
+        if plant.done:
+            u, phi, price = self._last_wind
+        else:
+            u, phi, price = plant.wind()
+        return np.array(
+            [
+                u / s.wind,
+                s.direction(phi),
+                price / s.price,
+                plant.p_grid_prev / s.power,
+                self._p_w_prev / s.power,
+                plant.energy / self.config.battery.capacity,
+            ],
+            dtype=np.float32,
+        )
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """Hold ``action`` for ``f`` minutes (fewer at the episode's end)."""
+        plant = self.plant
+        n = self.n_turbines
+        distance = plant.command_inductions(self.scaling.inductions(action[:n]))
+        p_b = self.scaling.battery_power(action[n])
+        reward = 0.0
+        records = []
+        for _ in range(self.f):
+            record = plant.step(p_b)
+            reward += self.lower_reward(record)
+            records.append(record)
+            if plant.done:
+                break
+        reward -= self._scale * self._kappa * distance
+        last = records[-1]
+        self._p_w_prev = last["P_W"]
+        self._last_wind = (last["wind_speed"], last["wind_direction"], last["price"])
+        info = dict(last)
+        info["records"] = records
+        return self._observe(), reward, False, plant.done, info

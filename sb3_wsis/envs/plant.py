@@ -1,0 +1,308 @@
+"""The plant simulator: the physics of one minute of the wind storage integrated system.
+
+:class:`Plant` is the only place where turbines, wakes, the battery, degradation and the grid
+rule are composed; the Gymnasium environments, the baselines' replay and the metrics are views
+over the records it writes. Each minute ``t``:
+
+1. the farm runs at the commanded inductions (held since the last upper decision) in the
+   minute's free stream: per-turbine speed, effective induction and power, P_W (Eqs. 1-6, 16);
+2. the requested battery power is projected onto the power limits and the energy window
+   (Eqs. 8-9), the energy is updated (Eq. 7) and discharge is charged K_deg (Eq. 13);
+3. ``P_G = P_W - P_B`` (Eq. 17), ``P_FG = |P_G(t) - P_G(t-1)|`` (Eq. 18), the violation penalty
+   P_VG (Eqs. 23-24) and the revenue ``Pr * P_G * dt`` (Eq. 14).
+
+Before the first minute the plant is assumed in steady operation with an idle battery:
+``P_G(-1) = P_W(0)``.
+
+Farm power is computed in vectorised blocks of minutes while the inductions hold (the wake
+coefficients are tabulated per direction bin), so a step costs microseconds. A block starts at
+``f`` minutes and doubles while the inductions stay unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sb3_wsis.envs.config import DT_HOURS, WSISConfig
+from sb3_wsis.physics.battery import Battery
+from sb3_wsis.physics.degradation import degradation_coefficient, lifetime_throughput
+from sb3_wsis.physics.farm import Farm, FarmState
+from sb3_wsis.physics.grid import violation_penalty
+from sb3_wsis.physics.turbine import TurbineModel, clip_induction
+
+#: Names of the per-minute record every environment puts in ``info`` (a public contract).
+RECORD_KEYS = (
+    "minute",
+    "wind_speed",
+    "wind_direction",
+    "price",
+    "alpha",
+    "turbine_speed",
+    "turbine_power",
+    "P_W",
+    "P_B",
+    "P_G",
+    "P_FG",
+    "E_B",
+    "soc",
+    "revenue",
+    "C_deg",
+    "P_VG",
+    "P_B_request",
+    "G_L",
+    "G_U",
+    "alpha_command",
+)
+#: Keys of :data:`RECORD_KEYS` that hold one value per turbine.
+PER_TURBINE_KEYS = ("alpha", "turbine_speed", "turbine_power", "alpha_command")
+
+
+@dataclass(frozen=True)
+class WindSeries:
+    """One-minute inputs of an episode.
+
+    :param speed: free-stream speed U_inf (m/s) per minute.
+    :param direction: wind direction (deg) per minute.
+    :param price: price ($/MWh) per minute.
+    :param name: label of the series (the day's name).
+    """
+
+    speed: NDArray[np.float64]
+    direction: NDArray[np.float64]
+    price: NDArray[np.float64]
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not (len(self.speed) == len(self.direction) == len(self.price)):
+            raise ValueError("speed, direction and price must have the same length")
+
+    def __len__(self) -> int:
+        return len(self.speed)
+
+
+def turbine_model(config: WSISConfig) -> TurbineModel:
+    """The turbine constants of a config (yaw converted to radians)."""
+    t = config.turbine
+    return TurbineModel(
+        diameter=t.diameter,
+        air_density=t.air_density,
+        power_scale=t.power_scale,
+        yaw=math.radians(t.yaw),
+        cut_in=t.cut_in,
+        cut_out=t.cut_out,
+        rated_power=t.rated_power,
+    )
+
+
+def build_farm(config: WSISConfig) -> Farm:
+    """The farm of a config: layout, turbines and wake settings."""
+    xs, ys = config.farm.coordinates(config.turbine.diameter)
+    w = config.wake
+    return Farm.build(
+        xs,
+        ys,
+        turbine_model(config),
+        k=w.k,
+        combination=w.combination,
+        overlap=w.overlap,
+        resolution=w.direction_resolution,
+        wake=w.enabled,
+    )
+
+
+def build_battery(config: WSISConfig) -> Battery:
+    """The battery of a config; a disabled battery has zero power limits."""
+    b = config.battery
+    on = b.enabled
+    return Battery(
+        e_min=b.e_min,
+        e_max=b.e_max,
+        p_charge_max=b.p_charge_max if on else 0.0,
+        p_discharge_max=b.p_discharge_max if on else 0.0,
+        eta_charge=b.eta_charge,
+        eta_discharge=b.eta_discharge,
+        dt=DT_HOURS,
+    )
+
+
+def k_deg(config: WSISConfig) -> float:
+    """Degradation coefficient K_deg ($/MWh) of a config, Eqs. (10)-(12)."""
+    d = config.degradation
+    if not d.enabled:
+        return 0.0
+    if d.method == "table":
+        throughput = lifetime_throughput(config.battery.capacity, d.dod, d.cycles)
+    else:
+        throughput = d.lifetime_throughput
+    return degradation_coefficient(d.replacement_cost, throughput, d.round_trip_sqrt)
+
+
+class Plant:
+    """Minute-by-minute simulator of the farm, the battery and the grid connection.
+
+    :param config: the validated system config.
+    """
+
+    def __init__(self, config: WSISConfig) -> None:
+        self.config = config
+        self.farm = build_farm(config)
+        self.battery = build_battery(config)
+        self.k_deg = k_deg(config)
+        self.n = self.farm.n
+        self.greedy_alpha = np.full(self.n, self.farm.turbine.greedy_induction)
+        self._capacity = config.battery.capacity
+        self._ramp = config.grid.ramp_limit
+        self._nu = config.grid.nu
+        self._delay = config.wake.advection_delay
+        self._f = config.episode.f
+        self.series: WindSeries | None = None
+
+    # -- episode --------------------------------------------------------------------------------
+    def reset(
+        self,
+        series: WindSeries,
+        alpha: ArrayLike | None = None,
+        energy: float | None = None,
+    ) -> None:
+        """Start an episode on ``series``.
+
+        :param series: the episode's one-minute wind and price.
+        :param alpha: initial commanded inductions (default greedy ``cos(yaw)/3``).
+        :param energy: initial stored energy (MWh, default the config's ``e_initial``).
+        """
+        if len(series) == 0:
+            raise ValueError("an episode needs at least one minute")
+        self.series = series
+        self.minutes = len(series)
+        self._speed = series.speed.tolist()
+        self._direction = series.direction.tolist()
+        self._price = series.price.tolist()
+        self.t = 0
+        self.energy = float(self.config.battery.e_initial if energy is None else energy)
+        self.alpha_command = self.greedy_alpha.copy() if alpha is None else clip_induction(alpha)[0]
+        self._pending_gu = 0.0
+        self._chunk = self._f
+        self._block: FarmState | None = None
+        self._block_start = 0
+        self._block_pw: list[float] = []
+        if self._delay:
+            self._alpha_history = np.zeros((self.minutes, self.n))
+        self.p_grid_prev = self.farm_power()
+
+    @property
+    def done(self) -> bool:
+        """Whether every minute of the episode has been simulated."""
+        return self.t >= self.minutes
+
+    def command_inductions(self, alpha: ArrayLike) -> float:
+        """Apply the safety rule (Eq. 25) and hold the inductions from this minute on.
+
+        :param alpha: requested inductions, one per turbine.
+        :return: the clipping distance (Manhattan norm, Eq. 27 without kappa).
+        """
+        clipped, distance = clip_induction(alpha)
+        if clipped.shape != (self.n,):
+            raise ValueError(f"expected {self.n} inductions, got shape {clipped.shape}")
+        if not np.array_equal(clipped, self.alpha_command):
+            self.alpha_command = clipped
+            self._block = None
+            self._chunk = self._f
+        self._pending_gu += distance
+        return distance
+
+    # -- the farm ------------------------------------------------------------------------------
+    def _state_row(self) -> tuple[FarmState, int]:
+        """The block holding the current minute and the row of the minute in it."""
+        t = self.t
+        block = self._block
+        if block is None or t >= self._block_start + len(self._block_pw) or t < self._block_start:
+            block = self._compute_block(t)
+        return block, t - self._block_start
+
+    def _compute_block(self, t: int) -> FarmState:
+        if self._delay:
+            hist = self._alpha_history[:t]
+            block = (
+                self.farm.evaluate_delayed(self._speed[t], self._direction[t], self.alpha_command, hist)
+                if t > 0
+                else self.farm.evaluate(self._speed[t : t + 1], self._direction[t], self.alpha_command)
+            )
+        else:
+            if self._block is not None:
+                # The inductions held over the whole previous block: look further ahead.
+                self._chunk = min(self._chunk * 2, self.minutes)
+            stop = min(t + self._chunk, self.minutes)
+            assert self.series is not None
+            block = self.farm.evaluate(
+                self.series.speed[t:stop], self.series.direction[t:stop], self.alpha_command
+            )
+        self._block = block
+        self._block_start = t
+        self._block_pw = block.total.tolist()
+        return block
+
+    def farm_power(self) -> float:
+        """P_W (MW) of the current minute at the held inductions."""
+        _, row = self._state_row()
+        return self._block_pw[row]
+
+    def wind(self) -> tuple[float, float, float]:
+        """``(U_inf, direction, price)`` of the current minute."""
+        t = self.t
+        return self._speed[t], self._direction[t], self._price[t]
+
+    # -- one minute ----------------------------------------------------------------------------
+    def step(self, p_request: float) -> dict[str, Any]:
+        """Simulate the current minute with the requested battery power.
+
+        :param p_request: requested battery power (MW, positive charges).
+        :return: the minute's record (keys :data:`RECORD_KEYS`; per-turbine values are arrays).
+        """
+        if self.done:
+            raise RuntimeError("the episode is over: call reset()")
+        t = self.t
+        block, row = self._state_row()
+        p_w = self._block_pw[row]
+        p_req = float(p_request)
+        if not math.isfinite(p_req):
+            raise ValueError(f"battery power request must be finite, got {p_request!r}")
+        p_b, violation = self.battery.project(self.energy, p_req)
+        self.energy = self.battery.next_energy(self.energy, p_b)
+        p_g = p_w - p_b
+        p_fg = abs(p_g - self.p_grid_prev)
+        price = self._price[t]
+        # Copies: a user may keep or modify every record (Gymnasium's checker insists).
+        alpha = block.alpha[row].copy()
+        if self._delay:
+            self._alpha_history[t] = alpha
+        record = {
+            "minute": t,
+            "wind_speed": self._speed[t],
+            "wind_direction": self._direction[t],
+            "price": price,
+            "alpha": alpha,
+            "turbine_speed": block.speed[row].copy(),
+            "turbine_power": block.power[row].copy(),
+            "P_W": p_w,
+            "P_B": p_b,
+            "P_G": p_g,
+            "P_FG": p_fg,
+            "E_B": self.energy,
+            "soc": self.energy / self._capacity,
+            "revenue": price * p_g * DT_HOURS,
+            "C_deg": self.k_deg * -p_b * DT_HOURS if p_b < 0.0 else 0.0,
+            "P_VG": violation_penalty(p_fg, self._ramp, self._nu),
+            "P_B_request": p_req,
+            "G_L": 2.0 * violation,
+            "G_U": self._pending_gu,
+            "alpha_command": self.alpha_command.copy(),
+        }
+        self._pending_gu = 0.0
+        self.p_grid_prev = p_g
+        self.t = t + 1
+        return record

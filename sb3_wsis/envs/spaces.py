@@ -1,0 +1,154 @@
+"""Observation layouts, their normalisation constants, and the action scaling of the agents.
+
+Actions are float32 boxes in [-1, 1] (what SB3's DDPG squashes to) and are rescaled here:
+
+- battery: ``[-1, 1] -> [-P_dis_max, P_ch_max]`` (MW), linear;
+- inductions: ``[-1, 1] -> [-m/2, (1 + m)/2]`` with the config's ``induction_margin`` ``m``,
+  so that the safety rule of Eq. (25) and its kappa penalty are reachable.
+
+Observations are divided by documented constants (:class:`ObservationScales`): speeds by the
+cut-out speed, direction mapped to [-1, 1] by ``phi / 180 - 1``, prices by the config's price
+(1 when the price is constant), powers by the farm's capacity (:attr:`WSISConfig.capacity`),
+and the state of charge kept as a fraction of capacity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sb3_wsis.envs.config import WSISConfig
+
+#: Lower (battery) agent: the seed's ``[U, phi, Pr, P_G(t-1), P_W(t)]`` (section 3.2.2) plus the
+#: state of charge, without which the battery's safety limits make the problem non-Markov.
+LOWER_OBS = ("wind_speed", "wind_direction", "price", "P_G_prev", "P_W", "soc")
+#: Upper (farm) agent: the seed's ``[U, phi, Pr]`` (section 3.2.1).
+UPPER_OBS = ("wind_speed", "wind_direction", "price")
+#: Joint single-agent baseline: the lower layout, with ``P_W`` of the previous minute because
+#: the farm power of the decision minute depends on the action itself.
+JOINT_OBS = ("wind_speed", "wind_direction", "price", "P_G_prev", "P_W_prev", "soc")
+
+
+class LowerState(NamedTuple):
+    """A lower observation in physical units (:meth:`ObservationScales.decode_lower`).
+
+    :param wind_speed: free-stream speed (m/s).
+    :param wind_direction: direction (deg).
+    :param price: price ($/MWh).
+    :param p_grid_prev: P_G of the previous minute (MW).
+    :param p_wind: farm power of this minute (MW).
+    :param soc: state of charge (fraction of capacity).
+    """
+
+    wind_speed: float
+    wind_direction: float
+    price: float
+    p_grid_prev: float
+    p_wind: float
+    soc: float
+
+
+@dataclass(frozen=True)
+class ObservationScales:
+    """Normalisation constants of the observations.
+
+    :param wind: speed scale (m/s), the cut-out speed.
+    :param price: price scale ($/MWh).
+    :param power: power scale (MW), the farm's capacity.
+    :param power_bound: bound of the normalised powers in the observation box.
+    """
+
+    wind: float
+    price: float
+    power: float
+    power_bound: float
+
+    @classmethod
+    def from_config(cls, config: WSISConfig) -> ObservationScales:
+        """Scales of a config (see the module docstring)."""
+        power = config.capacity
+        # The uncapped seed disk can exceed its 12 m/s "capacity" up to (cut_out/12)^3 times.
+        peak = 1.0 if config.turbine.rated_power is not None else (config.turbine.cut_out / 12.0) ** 3
+        bat = (config.battery.p_charge_max + config.battery.p_discharge_max) / power
+        return cls(
+            wind=config.turbine.cut_out,
+            price=config.grid.price if config.grid.price > 0 else 1.0,
+            power=power,
+            power_bound=float(np.ceil(1.2 * peak + bat + 1.0)),
+        )
+
+    def direction(self, phi: float) -> float:
+        """Normalised direction ``phi / 180 - 1`` in [-1, 1]."""
+        return phi / 180.0 - 1.0
+
+    def decode_lower(self, obs: ArrayLike) -> LowerState:
+        """Physical values of a lower (or joint) observation; obs are float32, so ~1e-7 relative."""
+        o = np.asarray(obs, dtype=np.float64)
+        return LowerState(
+            float(o[0] * self.wind),
+            float((o[1] + 1.0) * 180.0),
+            float(o[2] * self.price),
+            float(o[3] * self.power),
+            float(o[4] * self.power),
+            float(o[5]),
+        )
+
+    def decode_upper(self, obs: ArrayLike) -> tuple[float, float, float]:
+        """``(U, phi, Pr)`` in m/s, deg and $/MWh of an upper observation."""
+        o = np.asarray(obs, dtype=np.float64)
+        return float(o[0] * self.wind), float((o[1] + 1.0) * 180.0), float(o[2] * self.price)
+
+
+@dataclass(frozen=True)
+class ActionScaling:
+    """Maps between the agents' [-1, 1] actions and physical set points.
+
+    :param p_low: battery power at action -1 (MW, ``-P_dis_max``).
+    :param p_high: battery power at action +1 (MW, ``P_ch_max``).
+    :param a_low: induction at action -1.
+    :param a_high: induction at action +1.
+    """
+
+    p_low: float
+    p_high: float
+    a_low: float
+    a_high: float
+
+    @classmethod
+    def from_config(cls, config: WSISConfig) -> ActionScaling:
+        """Scaling of a config."""
+        b = config.battery
+        m = config.episode.induction_margin
+        on = b.enabled
+        return cls(
+            p_low=-b.p_discharge_max if on else 0.0,
+            p_high=b.p_charge_max if on else 0.0,
+            a_low=-0.5 * m,
+            a_high=0.5 * (1.0 + m),
+        )
+
+    def battery_power(self, action: float) -> float:
+        """Physical battery power (MW) of a [-1, 1] action (clipped to the box first)."""
+        x = min(max(float(action), -1.0), 1.0)
+        return self.p_low + 0.5 * (x + 1.0) * (self.p_high - self.p_low)
+
+    def battery_action(self, power: float) -> float:
+        """The [-1, 1] action that requests ``power`` (MW), clipped to the box."""
+        span = self.p_high - self.p_low
+        if span <= 0:
+            return 0.0
+        return min(max(2.0 * (power - self.p_low) / span - 1.0, -1.0), 1.0)
+
+    def inductions(self, action: ArrayLike) -> NDArray[np.float64]:
+        """Requested inductions of a [-1, 1] action vector (before the safety rule)."""
+        x = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return self.a_low + 0.5 * (x + 1.0) * (self.a_high - self.a_low)
+
+    def induction_action(self, alpha: ArrayLike) -> NDArray[np.float32]:
+        """The [-1, 1] action vector that requests ``alpha``."""
+        a = np.asarray(alpha, dtype=np.float64)
+        x = 2.0 * (a - self.a_low) / (self.a_high - self.a_low) - 1.0
+        return np.clip(x, -1.0, 1.0).astype(np.float32)

@@ -1,0 +1,36 @@
+"""Power to the grid and the fluctuation rule, seed Eqs. (17)-(18) and (23)-(24)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def violation_penalty(fluctuation: float, threshold: float, nu: float) -> float:
+    """Piecewise violation penalty P_VG (MW), Eqs. (23)-(24).
+
+    Below the threshold the fluctuation itself; above it the threshold plus ``nu`` times the
+    excess ``P_D = P_FG - P_FG,max``. Continuous and, for ``nu >= 1``, convex.
+
+    :param fluctuation: P_FG = |P_G(t) - P_G(t-1)| (MW).
+    :param threshold: P_FG,max (MW per minute).
+    :param nu: slope above the threshold.
+    """
+    excess = fluctuation - threshold
+    return fluctuation if excess <= 0.0 else threshold + nu * excess
+
+
+def violation_penalty_array(fluctuation: ArrayLike, threshold: float, nu: float) -> NDArray[np.float64]:
+    """Vectorised :func:`violation_penalty`."""
+    p = np.asarray(fluctuation, dtype=np.float64)
+    return p + (nu - 1.0) * np.maximum(p - threshold, 0.0)
+
+
+def fluctuations(p_grid: ArrayLike, p_grid_initial: float) -> NDArray[np.float64]:
+    """P_FG of every minute, Eq. (18), given the grid power before the first minute.
+
+    :param p_grid: P_G per minute (MW).
+    :param p_grid_initial: P_G of the minute before the first one (MW).
+    """
+    p = np.asarray(p_grid, dtype=np.float64)
+    return np.abs(np.diff(p, prepend=p_grid_initial))

@@ -1,0 +1,233 @@
+"""Users' CSV files: the accepted format and one clear message for every mistake."""
+
+from __future__ import annotations
+
+import gzip
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from sb3_wsis.data.cleaning import clean_record
+from sb3_wsis.data.user_csv import load_user_csv
+from sb3_wsis.errors import DataError, UserError
+
+GOOD = """timestamp,speed,std,direction,price
+2021-06-01 00:00,5.0,0.5,10,30
+2021-06-01 00:10,6.0,0.6,20,31
+2021-06-01 00:20,7.0,0.7,30,32
+"""
+
+
+def _write(tmp_path, text, name="wind.csv"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _error(path) -> str:
+    with pytest.raises(DataError) as caught:
+        load_user_csv(path)
+    assert isinstance(caught.value, UserError)
+    message = str(caught.value)
+    assert str(path) in message
+    assert "Traceback" not in message
+    return message
+
+
+# --- the accepted format ------------------------------------------------------------------------
+
+
+def test_good_file_has_the_raw_format(tmp_path):
+    frame = load_user_csv(_write(tmp_path, GOOD))
+    assert list(frame.columns) == ["speed", "speed_std", "direction", "price"]
+    assert (frame.dtypes == np.float64).all()
+    assert frame.index.name == "timestamp"
+    assert list(frame.index) == list(pd.date_range("2021-06-01", periods=3, freq="10min"))
+    np.testing.assert_array_equal(frame["speed"], [5.0, 6.0, 7.0])
+    np.testing.assert_array_equal(frame["price"], [30.0, 31.0, 32.0])
+
+
+def test_header_aliases_are_case_insensitive_and_optional_columns_become_nan(tmp_path):
+    text = " DateTime , Wind_Speed ,SD,notes\n2021-06-01T00:00:00,5,0.2,a\n2021-06-01T00:05:00,,0.3,b\n"
+    frame = load_user_csv(_write(tmp_path, text))
+    assert list(frame.columns) == ["speed", "speed_std", "direction"]
+    assert frame["speed"].iloc[0] == 5.0
+    assert np.isnan(frame["speed"].iloc[1])  # an empty cell is a missing value
+    assert np.isnan(frame["direction"]).all()
+    for alias in ("time,ws,dir", "TIMESTAMP,SPEED,WIND_DIRECTION"):
+        text = f"{alias}\n2021-06-01 00:00,5,90\n2021-06-01 01:00,NaN,180\n"
+        frame = load_user_csv(_write(tmp_path, text))
+        assert frame["direction"].tolist() == [90.0, 180.0]
+        assert np.isnan(frame["speed"].iloc[1])
+
+
+def test_gaps_offsets_and_gzip_are_accepted(tmp_path):
+    text = "time,ws\n2021-06-01 00:00+02:00,5\n2021-06-01 00:30+02:00,6\n2021-06-01 00:45+02:00,7\n"
+    frame = load_user_csv(_write(tmp_path, text))
+    assert frame.index[0] == pd.Timestamp("2021-05-31 22:00")  # converted to UTC
+    assert frame.index.tz is None
+    path = tmp_path / "wind.csv.gz"
+    path.write_bytes(gzip.compress(GOOD.encode()))
+    assert load_user_csv(path)["speed"].tolist() == [5.0, 6.0, 7.0]
+
+
+def test_a_loaded_file_is_cleaned_like_the_shipped_record(tmp_path):
+    stamps = pd.date_range("2021-06-01 00:30", periods=2 * 144 - 3, freq="10min")
+    speeds = 8 + np.sin(np.arange(stamps.size) / 10)
+    rows = enumerate(zip(stamps, speeds, strict=True))
+    lines = ["time,ws,dir"] + [f"{t},{s:.3f},{(i * 3) % 360}" for i, (t, s) in rows]
+    record = clean_record(load_user_csv(_write(tmp_path, "\n".join(lines) + "\n")))
+    assert record.days["valid"].tolist() == [False, True]
+    assert "no data 3" in record.days["reason"].iloc[0]
+
+
+# --- one message per mistake --------------------------------------------------------------------
+
+
+def test_missing_file(tmp_path):
+    assert "no such file" in _error(tmp_path / "nope.csv")
+
+
+def test_directory_instead_of_a_file(tmp_path):
+    assert "is not a file" in _error(tmp_path)
+
+
+def test_empty_file(tmp_path):
+    assert "the file is empty" in _error(_write(tmp_path, ""))
+    assert "the file is empty" in _error(_write(tmp_path, "\n , \n"))
+
+
+def test_header_without_data(tmp_path):
+    assert "has a header but no data rows" in _error(_write(tmp_path, "time,ws\n"))
+
+
+def test_single_data_row(tmp_path):
+    assert "at least 2 data rows" in _error(_write(tmp_path, "time,ws\n2021-06-01 00:00,5\n"))
+
+
+def test_no_timestamp_column(tmp_path):
+    message = _error(_write(tmp_path, "when,speed\n2021-06-01 00:00,5\n"))
+    assert "row 1: no timestamp column" in message
+    assert "timestamp, time, datetime" in message
+
+
+def test_semicolon_file_gets_a_hint(tmp_path):
+    message = _error(_write(tmp_path, "time;ws\n2021-06-01 00:00;5\n"))
+    assert "does not seem to be comma-separated" in message
+
+
+def test_no_speed_column(tmp_path):
+    message = _error(_write(tmp_path, "time,velocity\n2021-06-01 00:00,5\n"))
+    assert "row 1: no speed column" in message
+    assert "speed, wind_speed, ws" in message
+    assert "'velocity'" in message
+
+
+def test_ambiguous_columns(tmp_path):
+    message = _error(_write(tmp_path, "time,speed,ws\n2021-06-01 00:00,5,5\n"))
+    assert "row 1: columns 'speed' and 'ws' both name the speed column" in message
+
+
+def test_unparsable_timestamp(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("2021-06-01 00:20", "01/06/2021 00:20")))
+    assert "row 4, column 'timestamp': cannot read '01/06/2021 00:20' as a timestamp" in message
+    assert "ISO 8601" in message
+
+
+def test_empty_timestamp(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("2021-06-01 00:10", "")))
+    assert "row 3, column 'timestamp': cannot read an empty cell as a timestamp" in message
+
+
+def test_non_numeric_speed(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("6.0,0.6", "six,0.6")))
+    assert "row 3, column 'speed': 'six' is not a number" in message
+    assert "m/s" in message
+
+
+def test_infinite_speed(tmp_path):
+    assert "row 2, column 'speed': 'inf' is not a number" in _error(
+        _write(tmp_path, GOOD.replace("5.0,", "inf,"))
+    )
+
+
+def test_non_numeric_direction_and_price(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace(",20,31", ",north,31")))
+    assert "row 3, column 'direction': 'north' is not a number" in message
+    message = _error(_write(tmp_path, GOOD.replace(",32\n", ",$32\n")))
+    assert "row 4, column 'price': '$32' is not a number" in message
+
+
+def test_duplicate_timestamp(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("2021-06-01 00:20", "2021-06-01 00:10")))
+    assert "row 4, column 'timestamp': 2021-06-01 00:10:00 repeats the timestamp of row 3" in message
+    assert "increase strictly" in message
+
+
+def test_decreasing_timestamp(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("2021-06-01 00:20", "2021-06-01 00:05")))
+    assert "row 4, column 'timestamp': 2021-06-01 00:05:00 is earlier than the timestamp of row 3" in message
+
+
+def test_irregular_interval(tmp_path):
+    text = "time,ws\n2021-06-01 00:00,5\n2021-06-01 00:10,5\n2021-06-01 00:20,5\n2021-06-01 00:25,5\n"
+    message = _error(_write(tmp_path, text))
+    assert "row 5, column 'time': 2021-06-01 00:25:00 is 5 minutes after row 4" in message
+    assert "10-minute intervals" in message
+
+
+def test_unsupported_interval(tmp_path):
+    text = "time,ws\n2021-06-01 00:00,5\n2021-06-01 00:07,5\n2021-06-01 00:14,5\n"
+    message = _error(_write(tmp_path, text))
+    assert "row 3, column 'time': 2021-06-01 00:07:00 is 7 minutes after row 2" in message
+    assert "one of 1, 2, 5, 10, 15, 30, 60 minutes" in message
+
+
+def test_negative_speed(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("7.0,0.7", "-7.0,0.7")))
+    assert "row 4, column 'speed': -7.0 is out of range; the speed must be >= 0 m/s" in message
+
+
+def test_negative_std(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("5.0,0.5", "5.0,-0.5")))
+    assert "row 2, column 'std': -0.5 is out of range" in message
+
+
+def test_direction_outside_the_circle(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace(",20,31", ",361,31")))
+    assert (
+        "row 3, column 'direction': 361 is out of range; the direction must be in [0, 360] degrees" in message
+    )
+
+
+def test_negative_price(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace(",30\n", ",-30\n")))
+    assert "row 2, column 'price': -30 is out of range; the price must be >= 0 $/MWh" in message
+
+
+def test_row_numbers_count_blank_lines_like_a_spreadsheet(tmp_path):
+    text = GOOD.replace("2021-06-01 00:10,6.0", "\n2021-06-01 00:10,oops")
+    assert "row 4, column 'speed': 'oops'" in _error(_write(tmp_path, text))
+
+
+def test_row_with_too_many_cells(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace(",31\n", ",31,extra\n")))
+    assert "row 3: has 6 cells but the header has 5 columns" in message
+
+
+def test_not_a_text_file(tmp_path):
+    path = tmp_path / "wind.csv"
+    path.write_bytes(b"\xff\xfe\x00\x81binary")
+    assert "is not a UTF-8 text CSV file" in _error(path)
+
+
+def test_first_row_must_be_the_header(tmp_path):
+    assert "row 1 is empty" in _error(_write(tmp_path, "\n" + GOOD))
+
+
+def test_messages_are_single_line(tmp_path):
+    message = _error(_write(tmp_path, GOOD.replace("6.0,0.6", "six,0.6")))
+    assert "\n" not in message
+    assert re.search(r"row \d+, column '\w+'", message)

@@ -1,0 +1,123 @@
+"""The Gymnasium views over the plant: checkers, the info contract, seeding and timing."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import sb3_wsis  # noqa: F401  (registers the ids)
+from sb3_wsis.envs import RECORD_KEYS, WSISJointEnv, WSISLowerEnv, WSISUpperEnv
+from sb3_wsis.envs.config import preset
+from sb3_wsis.envs.spaces import ActionScaling
+
+ENV_IDS = ["sb3_wsis/WSIS-v0", "sb3_wsis/WSISLower-v0", "sb3_wsis/WSISUpper-v0"]
+SHORT = {"episode.minutes": 60}
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("name", ["seed", "realistic"])
+def test_checkers_pass(env_id: str, name: str) -> None:
+    env = gym.make(env_id, config=name, config_overrides=SHORT)
+    gym_check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("cls", [WSISLowerEnv, WSISUpperEnv, WSISJointEnv])
+def test_info_contract_and_episode_length(cls: type) -> None:
+    env = cls("realistic", days="test", config_overrides=SHORT)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    assert info["day"] == "low"
+    steps = 0
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert np.isfinite(reward)
+        assert env.observation_space.contains(obs)
+        assert set(RECORD_KEYS) <= set(info)
+        assert info["alpha"].shape == (env.n_turbines,)
+        done = terminated or truncated
+        steps += 1
+    expected = 60 if cls is WSISLowerEnv else 60 // env.f
+    assert steps == expected
+    assert truncated and not terminated
+
+
+def test_same_seed_same_training_episode() -> None:
+    def rollout(seed: int) -> list[float]:
+        env = WSISLowerEnv("realistic", days="train", config_overrides=SHORT)
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        return [env.step(env.action_space.sample())[1] for _ in range(30)]
+
+    assert rollout(3) == rollout(3)
+    assert rollout(3) != rollout(4)
+
+
+def test_lower_env_record_is_consistent_physics() -> None:
+    env = WSISLowerEnv("seed", days="test", config_overrides=SHORT)
+    env.reset(seed=0)
+    cfg = env.config
+    prev = env.plant.p_grid_prev
+    for k in range(60):
+        _, reward, _, _, rec = env.step(np.array([np.sin(k)], dtype=np.float32))
+        assert rec["P_G"] == rec["P_W"] - rec["P_B"]
+        assert rec["P_FG"] == pytest.approx(abs(rec["P_G"] - prev))
+        assert rec["P_W"] == pytest.approx(float(np.sum(rec["turbine_power"])))
+        assert cfg.battery.e_min <= rec["E_B"] <= cfg.battery.e_max
+        assert rec["C_deg"] >= 0 and rec["P_VG"] >= 0 and rec["G_L"] >= 0
+        expected = (
+            rec["revenue"] - rec["C_deg"] - cfg.reward.beta1 * rec["P_VG"] - cfg.reward.beta2 * rec["G_L"]
+        )
+        assert reward == pytest.approx(expected)
+        prev = rec["P_G"]
+
+
+def test_greedy_upper_by_default_and_kappa_penalty() -> None:
+    env = WSISUpperEnv("seed", days="test", config_overrides=SHORT)
+    env.reset(seed=0)
+    # Action -1 asks for a = -m/2 < 0: clipped to 0 and charged kappa * distance.
+    _, reward, _, _, info = env.step(-np.ones(env.n_turbines, dtype=np.float32))
+    m = env.config.episode.induction_margin
+    np.testing.assert_allclose(info["alpha_command"], 0.0)
+    assert info["records"][0]["G_U"] == pytest.approx(env.n_turbines * m / 2)
+    assert reward == pytest.approx(-env.config.reward.kappa * env.n_turbines * m / 2)  # no power at a = 0
+
+    lower = WSISLowerEnv("seed", days="test", config_overrides=SHORT)
+    lower.reset(seed=0)
+    _, _, _, _, rec = lower.step(np.zeros(1, dtype=np.float32))
+    np.testing.assert_allclose(rec["alpha_command"], 1 / 3)
+
+
+def test_upper_decides_every_f_minutes_in_lower_env() -> None:
+    from sb3_wsis.controllers.base import BaseController
+
+    class Counting(BaseController):
+        level = "upper"
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.calls = 0
+
+        def act(self, obs):  # type: ignore[no-untyped-def]
+            self.calls += 1
+            return np.zeros(6, dtype=np.float32)
+
+    upper = Counting()
+    env = WSISLowerEnv("seed", days="test", upper=upper, config_overrides=SHORT)
+    env.reset(seed=0)
+    for _ in range(60):
+        env.step(np.zeros(1, dtype=np.float32))
+    assert upper.calls == 60 // 5
+
+
+def test_action_scaling_round_trip() -> None:
+    s = ActionScaling.from_config(preset("seed"))
+    for p in (-3.0, -1.0, 0.0, 2.5, 3.0):
+        assert s.battery_power(s.battery_action(p)) == pytest.approx(p)
+    a = np.array([0.0, 0.1, 1 / 3, 0.5])
+    np.testing.assert_allclose(s.inductions(s.induction_action(a)), a, atol=1e-6)
