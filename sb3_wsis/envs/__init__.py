@@ -5,26 +5,50 @@ Registered when :mod:`sb3_wsis` is imported:
 - ``sb3_wsis/WSIS-v0``: joint single-agent environment (:class:`WSISJointEnv`);
 - ``sb3_wsis/WSISLower-v0``: battery agent (:class:`WSISLowerEnv`);
 - ``sb3_wsis/WSISUpper-v0``: farm agent (:class:`WSISUpperEnv`).
+
+Names are resolved lazily (PEP 562) so that importing a submodule such as
+:mod:`sb3_wsis.envs.config` does not import the environments, which import the controllers,
+which import the config.
 """
 
-from sb3_wsis.envs.config import WSISConfig, dump_config, load_config, preset
-from sb3_wsis.envs.joint import WSISJointEnv
-from sb3_wsis.envs.lower import WSISLowerEnv
-from sb3_wsis.envs.plant import RECORD_KEYS, Plant, WindSeries
-from sb3_wsis.envs.upper import WSISUpperEnv
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from sb3_wsis.registration import ENV_IDS, register_envs
 
-__all__ = [
+_LAZY = {
+    "WSISConfig": "sb3_wsis.envs.config",
+    "dump_config": "sb3_wsis.envs.config",
+    "load_config": "sb3_wsis.envs.config",
+    "preset": "sb3_wsis.envs.config",
+    "WSISJointEnv": "sb3_wsis.envs.joint",
+    "WSISLowerEnv": "sb3_wsis.envs.lower",
+    "WSISUpperEnv": "sb3_wsis.envs.upper",
+    "RECORD_KEYS": "sb3_wsis.envs.plant",
+    "Plant": "sb3_wsis.envs.plant",
+    "WindSeries": "sb3_wsis.envs.plant",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'sb3_wsis.envs' has no attribute {name!r}")
+
+
+__all__ = [  # noqa: RUF022
     "ENV_IDS",
-    "RECORD_KEYS",
-    "Plant",
+    "register_envs",
     "WSISConfig",
-    "WSISJointEnv",
-    "WSISLowerEnv",
-    "WSISUpperEnv",
-    "WindSeries",
     "dump_config",
     "load_config",
     "preset",
-    "register_envs",
+    "WSISJointEnv",
+    "WSISLowerEnv",
+    "WSISUpperEnv",
+    "RECORD_KEYS",
+    "Plant",
+    "WindSeries",
 ]
