@@ -1,0 +1,1 @@
+"""``wsis reproduce``: the seed's experiments as cached, parallel jobs, and their report."""

@@ -1,0 +1,186 @@
+"""A small cached job runner: independent pieces in parallel, finished pieces never rerun.
+
+Every job writes into its own folder under the run's root. When it succeeds, ``result.json``
+(its return value and the arguments it ran with) is written atomically, last: a folder with a
+``result.json`` whose arguments match is done and is not rerun, so a killed reproduction resumes
+where it stopped. A job that raises leaves ``error.json`` (the traceback) and its ``log.txt``;
+the other jobs go on, and the jobs that depend on it are reported as skipped.
+
+Jobs run in separate processes (``spawn``, so no state or torch thread pool leaks from the
+parent), at most ``workers`` at a time; with more than one worker each process uses one torch
+thread, since the machine's cores are the workers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import json
+import multiprocessing
+import os
+import time
+import traceback
+from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from sb3_wsis.common.io import atomic_write_json
+
+Status = Literal["done", "cached", "failed", "skipped"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One piece of a reproduction.
+
+    :param key: unique name, also the job's folder relative to the root (``train/pama/seed0``).
+    :param func: ``module:function`` called as ``function(out_dir, **kwargs) -> dict``.
+    :param kwargs: JSON-serialisable arguments.
+    :param deps: keys of the jobs whose results this one needs; their results are passed as
+        ``deps={key: result}``.
+    """
+
+    key: str
+    func: str
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+    deps: tuple[str, ...] = ()
+
+
+@dataclass
+class Outcome:
+    """What became of a job.
+
+    :param status: ``done`` (ran now), ``cached`` (found done), ``failed`` or ``skipped``.
+    :param result: the job's return value (done or cached).
+    :param error: the error message (failed or skipped).
+    :param seconds: wall-clock time of the run (0 when cached).
+    """
+
+    status: Status
+    result: dict[str, Any] | None = None
+    error: str = ""
+    seconds: float = 0.0
+
+
+def _fingerprint(job: Job) -> dict[str, Any]:
+    return {"func": job.func, "kwargs": json.loads(json.dumps(dict(job.kwargs), sort_keys=True, default=str))}
+
+
+def cached_result(root: Path, job: Job) -> dict[str, Any] | None:
+    """The stored result of ``job`` if it finished with the same function and arguments."""
+    path = Path(root) / job.key / "result.json"
+    if not path.is_file():
+        return None
+    try:
+        stored = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    if stored.get("job") != _fingerprint(job):
+        return None
+    return stored.get("result")
+
+
+def _execute(
+    root: str, job: Job, dep_results: dict[str, Any], threads: int | None
+) -> tuple[dict[str, Any], float]:
+    """Run one job in a worker process, its output captured in ``log.txt``."""
+    out = Path(root) / job.key
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "error.json").unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    with (
+        open(out / "log.txt", "a", encoding="utf-8") as log,
+        contextlib.redirect_stdout(log),
+        contextlib.redirect_stderr(log),
+    ):
+        if threads is not None:
+            os.environ["OMP_NUM_THREADS"] = str(threads)
+            with contextlib.suppress(ImportError):
+                import torch
+
+                torch.set_num_threads(threads)
+        module, _, name = job.func.partition(":")
+        fn: Callable[..., dict[str, Any]] = getattr(importlib.import_module(module), name)
+        kwargs = dict(job.kwargs)
+        if job.deps:
+            kwargs["deps"] = dep_results
+        try:
+            result = fn(out, **kwargs)
+        except BaseException as exc:
+            atomic_write_json(out / "error.json", {"error": repr(exc), "traceback": traceback.format_exc()})
+            print(traceback.format_exc(), file=log)
+            raise
+    seconds = time.perf_counter() - t0
+    atomic_write_json(out / "result.json", {"job": _fingerprint(job), "result": result, "seconds": seconds})
+    return result, seconds
+
+
+def run_jobs(
+    jobs: Iterable[Job],
+    root: Path,
+    workers: int = 1,
+    on_event: Callable[[str, Outcome], None] | None = None,
+) -> dict[str, Outcome]:
+    """Run jobs in dependency order, in parallel where independent, skipping finished ones.
+
+    :param jobs: the jobs (keys unique; dependencies among them).
+    :param root: the run's root folder.
+    :param workers: processes at a time.
+    :param on_event: called with ``(key, outcome)`` as each job ends (progress reporting).
+    :return: key to outcome, for every job.
+    """
+    pending = {j.key: j for j in jobs}
+    for job in pending.values():
+        missing = [d for d in job.deps if d not in pending]
+        if missing:
+            raise ValueError(f"job {job.key!r} depends on unknown jobs {missing}")
+    root = Path(root)
+    outcomes: dict[str, Outcome] = {}
+
+    def finish(key: str, outcome: Outcome) -> None:
+        outcomes[key] = outcome
+        pending.pop(key, None)
+        if on_event is not None:
+            on_event(key, outcome)
+
+    for key, job in list(pending.items()):
+        result = cached_result(root, job)
+        if result is not None:
+            finish(key, Outcome("cached", result))
+
+    threads = 1 if workers > 1 else None
+    context = multiprocessing.get_context("spawn")
+    running: dict[Future[tuple[dict[str, Any], float]], str] = {}
+    with ProcessPoolExecutor(max_workers=max(workers, 1), mp_context=context) as pool:
+        while pending or running:
+            for key, job in list(pending.items()):
+                if key in running.values():
+                    continue
+                states = [outcomes.get(d) for d in job.deps]
+                if any(s is not None and s.status in ("failed", "skipped") for s in states):
+                    failed = [
+                        d
+                        for d, s in zip(job.deps, states, strict=True)
+                        if s and s.status in ("failed", "skipped")
+                    ]
+                    finish(key, Outcome("skipped", error=f"dependency failed: {', '.join(failed)}"))
+                    continue
+                if all(s is not None for s in states) and len(running) < max(workers, 1):
+                    deps = {d: outcomes[d].result for d in job.deps}
+                    running[pool.submit(_execute, str(root), job, deps, threads)] = key
+            if not running:
+                if pending:  # only unreachable jobs are left (a cycle)
+                    for key in list(pending):
+                        finish(key, Outcome("skipped", error="dependency cycle"))
+                break
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                key = running.pop(future)
+                try:
+                    result, seconds = future.result()
+                    finish(key, Outcome("done", result, seconds=seconds))
+                except BaseException as exc:
+                    finish(key, Outcome("failed", error=f"{type(exc).__name__}: {exc}"))
+    return outcomes
