@@ -8,6 +8,7 @@ status 2, never a traceback.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -68,6 +69,81 @@ def demo(
             str(m["window_violations"]),
         )
     console.print(table)
+
+
+def _parse_options(pairs: list[str], what: str) -> dict[str, object]:
+    """``key=value`` pairs to a mapping; values are read as YAML scalars (numbers, booleans)."""
+    import yaml
+
+    out: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise UserError(f"{what} {pair!r}: write it as key=value")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            out[key.strip()] = value
+    return out
+
+
+@app.command("eval")
+def eval_command(
+    controller: Annotated[
+        str | None, typer.Option("--controller", help="A baseline's name (see --list).")
+    ] = None,
+    policy: Annotated[
+        Path | None,
+        typer.Option("--policy", help="A saved policy: bundle, folder, SB3 .zip or wsis train run."),
+    ] = None,
+    days: Annotated[
+        str, typer.Option(help="test, validation, day names, ISO dates (comma-separated) or a CSV.")
+    ] = "test",
+    config: ConfigOption = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Run folder (default runs/eval/<name>_<N>).")
+    ] = None,
+    fmt: Annotated[str, typer.Option("--format", help="table or json.")] = "table",
+    baselines: Annotated[
+        str, typer.Option(help="Comma-separated baselines for relative metrics, or 'none'.")
+    ] = "no-battery,mpc,oracle",
+    option: Annotated[
+        list[str] | None, typer.Option("--option", "-o", help="Controller option key=value (repeatable).")
+    ] = None,
+    weights_only: Annotated[
+        bool,
+        typer.Option("--weights-only", help="Load policy tensors only, no unpickling (untrusted files)."),
+    ] = False,
+    list_controllers: Annotated[bool, typer.Option("--list", help="List the baselines and exit.")] = False,
+) -> None:
+    """Play a controller (a baseline or a saved policy) on days and report metrics."""
+    from sb3_wsis.controllers.registry import describe_controllers
+    from sb3_wsis.evaluation.command import run_eval
+
+    if list_controllers:
+        table = Table(title="Controllers (wsis eval --controller NAME)")
+        table.add_column("name")
+        table.add_column("what it does")
+        for name, text in describe_controllers():
+            table.add_row(name, text)
+        console.print(table)
+        return
+    if fmt not in ("table", "json"):
+        raise UserError(f"--format: must be 'table' or 'json', got {fmt!r}")
+    if (controller is None) == (policy is None):
+        raise UserError("give exactly one of --controller NAME or --policy PATH (see wsis eval --list)")
+    run_eval(
+        controller=controller,
+        policy=policy,
+        days=days,
+        config=config,
+        out=out,
+        fmt=fmt,
+        baselines=baselines,
+        options=_parse_options(option or [], "--option"),
+        weights_only=weights_only,
+        console=console,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -121,3 +121,15 @@ def test_action_scaling_round_trip() -> None:
         assert s.battery_power(s.battery_action(p)) == pytest.approx(p)
     a = np.array([0.0, 0.1, 1 / 3, 0.5])
     np.testing.assert_allclose(s.inductions(s.induction_action(a)), a, atol=1e-6)
+
+
+def test_grid_power_before_minute_zero_follows_the_first_decision() -> None:
+    from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
+
+    env = WSISLowerEnv("seed", days="test", upper=WakeSteeringUpper(), config_overrides=SHORT)
+    env.reset(seed=0)
+    idle = np.array([env.scaling.battery_action(0.0)], dtype=np.float32)
+    _, _, _, _, rec = env.step(idle)
+    # Steady operation before the episode at the inductions of the first decision: no jump.
+    assert rec["P_FG"] == 0.0
+    assert not np.allclose(rec["alpha_command"], 1 / 3)

@@ -11,8 +11,8 @@ over the records it writes. Each minute ``t``:
 3. ``P_G = P_W - P_B`` (Eq. 17), ``P_FG = |P_G(t) - P_G(t-1)|`` (Eq. 18), the violation penalty
    P_VG (Eqs. 23-24) and the revenue ``Pr * P_G * dt`` (Eq. 14).
 
-Before the first minute the plant is assumed in steady operation with an idle battery:
-``P_G(-1) = P_W(0)``.
+Before the first minute the plant is assumed in steady operation with an idle battery at the
+inductions commanded for minute 0: ``P_G(-1) = P_W(0)``.
 
 Farm power is computed in vectorised blocks of minutes while the inductions hold (the wake
 coefficients are tabulated per direction bin), so a step costs microseconds. A block starts at
@@ -192,7 +192,13 @@ class Plant:
         self._block_pw: list[float] = []
         if self._delay:
             self._alpha_history = np.zeros((self.minutes, self.n))
-        self.p_grid_prev = self.farm_power()
+        # Until the first step, P_G(-1) follows the inductions commanded for minute 0.
+        self._p_grid_prev: float | None = None
+
+    @property
+    def p_grid_prev(self) -> float:
+        """P_G of the previous minute (MW); before the first minute, P_W(0) at the held inductions."""
+        return self.farm_power() if self._p_grid_prev is None else self._p_grid_prev
 
     @property
     def done(self) -> bool:
@@ -303,6 +309,6 @@ class Plant:
             "alpha_command": self.alpha_command.copy(),
         }
         self._pending_gu = 0.0
-        self.p_grid_prev = p_g
+        self._p_grid_prev = p_g
         self.t = t + 1
         return record

@@ -25,9 +25,8 @@ import pandas as pd
 
 from sb3_wsis.envs.config import DT_HOURS, WSISConfig
 from sb3_wsis.envs.plant import PER_TURBINE_KEYS
+from sb3_wsis.physics.grid import VO_TOLERANCE
 
-#: Tolerance of the violation count, Eq. (42) (MW).
-VO_TOLERANCE = 1e-6
 #: Metrics where a smaller value is better (for relative comparisons and reports).
 LOWER_IS_BETTER = frozenset(
     {"degradation_cost", "penalty", "FS", "VO", "max_ramp", "window_violations", "discharge_mwh", "cycles"}

@@ -5,6 +5,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+#: Tolerance (MW) of the violation count, Eq. (42): a plan that sits exactly on the threshold
+#: (as an LP's optimum does) must not count as a violation through rounding.
+VO_TOLERANCE = 1e-6
+
 
 def violation_penalty(fluctuation: float, threshold: float, nu: float) -> float:
     """Piecewise violation penalty P_VG (MW), Eqs. (23)-(24).

@@ -1,0 +1,168 @@
+"""Wake-aware static upper level: the inductions that maximise farm power for a direction.
+
+Axial induction control lowers the thrust of upstream turbines so that the ones behind them see
+more wind (seed section 2.2; Annoni et al. 2016). Under the Jensen model of Eqs. (5)-(6) the
+deficit a turbine casts is a fraction of the free stream, so with the seed's uncapped actuator
+disk (Eqs. 1-4) the farm power is ``U_inf^3`` times a function of the inductions and the
+direction alone: the optimal induction vector does not depend on the speed. It is computed
+once per direction bin of the wake table by :func:`scipy.optimize.minimize` (L-BFGS-B, bounds
+``[0, 1/2]``, central-difference gradients evaluated in one vectorised
+:meth:`~sb3_wsis.physics.farm.Farm.evaluate` call, multistart from the greedy ``cos(yaw)/3``)
+at a reference speed, and cached in a module-level dictionary shared by every instance.
+
+With rated turbines (region 3) the optimum at the reference speed is still commanded: above
+rating each turbine sheds power by its effective induction anyway (the plant's rule), which the
+static rule does not try to exploit. The MPC plans with this upper level; the seed's ablation
+"without wake model" uses :class:`~sb3_wsis.controllers.base.GreedyUpper`.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
+from sb3_wsis.envs.config import WSISConfig
+from sb3_wsis.envs.plant import build_farm
+from sb3_wsis.envs.spaces import ObservationScales
+from sb3_wsis.errors import ConfigError
+from sb3_wsis.physics.farm import Farm
+from sb3_wsis.physics.turbine import INDUCTION_MAX, INDUCTION_MIN
+
+#: Default reference free-stream speed (m/s) of the optimisation (below rating, above cut-in).
+REFERENCE_SPEED = 8.0
+#: Step of the central differences (induction units).
+_FD_STEP = 1e-6
+
+_Key = tuple[object, ...]
+#: (turbine, farm, wake, speed) -> direction bin -> optimal inductions.
+_CACHE: dict[_Key, dict[int, NDArray[np.float64]]] = {}
+_FARMS: dict[_Key, Farm] = {}
+
+
+def _key(config: WSISConfig, reference_speed: float) -> _Key:
+    return (config.turbine, config.farm, config.wake, float(reference_speed))
+
+
+def uncapped_farm(config: WSISConfig) -> Farm:
+    """The config's farm with the seed's uncapped actuator disk (no rated power), cached."""
+    key = (config.turbine, config.farm, config.wake)
+    farm = _FARMS.get(key)
+    if farm is None:
+        farm = build_farm(config.replace(**{"turbine.rated_power": None}))
+        _FARMS[key] = farm
+    return farm
+
+
+def _negative_power(
+    alpha: NDArray[np.float64], farm: Farm, speed: float, direction: float
+) -> tuple[float, NDArray[np.float64]]:
+    """``-P_W`` (MW) and its gradient, from one evaluation of ``2n + 1`` induction vectors."""
+    n = alpha.size
+    steps = _FD_STEP * np.eye(n)
+    rows = np.vstack([alpha, alpha + steps, alpha - steps])
+    total = farm.evaluate(np.full(rows.shape[0], speed), direction, rows).total
+    grad = (total[1 : n + 1] - total[n + 1 :]) / (2.0 * _FD_STEP)
+    return -float(total[0]), -grad
+
+
+def optimal_inductions(
+    config: WSISConfig, direction: float, reference_speed: float = REFERENCE_SPEED
+) -> NDArray[np.float64]:
+    """Inductions maximising the uncapped farm power at ``reference_speed`` for ``direction``.
+
+    :param config: the system config (layout, turbine, wake settings).
+    :param direction: wind direction (deg); the result is that of its wake-table bin.
+    :param reference_speed: free-stream speed of the optimisation (m/s).
+    :return: one induction per turbine, in ``[0, 1/2]``; never worse than greedy.
+    """
+    farm = uncapped_farm(config)
+    b = int(farm.table.bin_of(direction))
+    per_bin = _CACHE.setdefault(_key(config, reference_speed), {})
+    alpha = per_bin.get(b)
+    if alpha is None:
+        alpha = _optimise(farm, b * farm.table.resolution, reference_speed)
+        per_bin[b] = alpha
+    return alpha.copy()
+
+
+def _optimise(farm: Farm, direction: float, speed: float) -> NDArray[np.float64]:
+    greedy = np.full(farm.n, farm.turbine.greedy_induction)
+    b = int(farm.table.bin_of(direction))
+    if not farm.table.coef[b].any():
+        return greedy  # no turbine waked in this direction: greedy is optimal
+    best, best_value = greedy, _negative_power(greedy, farm, speed, direction)[0]
+    # Two starts: greedy and a uniformly derated farm; both reached the same optimum on every
+    # layout tried, the second guards against the flat start of a fully waked row.
+    for start in (greedy, np.full(farm.n, 0.75 * farm.turbine.greedy_induction)):
+        res = minimize(
+            _negative_power,
+            start,
+            args=(farm, speed, direction),
+            jac=True,
+            method="L-BFGS-B",
+            bounds=[(INDUCTION_MIN, INDUCTION_MAX)] * farm.n,
+        )
+        if res.fun < best_value:
+            best, best_value = np.clip(res.x, INDUCTION_MIN, INDUCTION_MAX), float(res.fun)
+    return best
+
+
+def wake_gain(config: WSISConfig, direction: float, speed: float = REFERENCE_SPEED) -> tuple[float, float]:
+    """Uncapped farm power (MW) at ``speed`` of the greedy and the optimal inductions.
+
+    :param config: the system config.
+    :param direction: wind direction (deg).
+    :param speed: free-stream speed (m/s).
+    :return: ``(greedy, optimal)`` farm power.
+    """
+    farm = uncapped_farm(config)
+    greedy = np.full(farm.n, farm.turbine.greedy_induction)
+    alpha = optimal_inductions(config, direction)
+    rows = np.vstack([greedy, alpha])
+    total = farm.evaluate(np.full(2, speed), direction, rows).total
+    return float(total[0]), float(total[1])
+
+
+class WakeSteeringUpper(BaseController):
+    """Static wake-aware upper level: :func:`optimal_inductions` of the observed direction.
+
+    Decides on the upper observation ``[U, phi, Pr]`` (seed section 3.2.1) every ``f`` minutes;
+    only the direction matters.
+
+    :param reference_speed: free-stream speed of the optimisation (m/s), default 8.
+    """
+
+    level: ClassVar[Level] = "upper"
+    name: ClassVar[str] = "wake-steering"
+
+    def __init__(self, reference_speed: float = REFERENCE_SPEED) -> None:
+        super().__init__()
+        if not 0 < reference_speed <= 40:
+            raise ConfigError(f"reference_speed: must be in (0, 40] m/s, got {reference_speed!r}")
+        self.reference_speed = float(reference_speed)
+        self._actions: dict[int, NDArray[np.float32]] = {}
+
+    def reset(self, context: EpisodeContext) -> None:
+        super().reset(context)
+        self._config = context.config
+        self._scales = ObservationScales.from_config(context.config)
+        self._farm = uncapped_farm(context.config)
+        self._actions = {}
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        assert self.scaling is not None, "call reset() first"
+        direction = self._scales.decode_upper(obs)[1]
+        b = int(self._farm.table.bin_of(direction))
+        action = self._actions.get(b)
+        if action is None:
+            alpha = optimal_inductions(self._config, direction, self.reference_speed)
+            action = self.scaling.induction_action(alpha)
+            self._actions[b] = action
+        return action
+
+
+__all__ = ["REFERENCE_SPEED", "WakeSteeringUpper", "optimal_inductions", "uncapped_farm", "wake_gain"]

@@ -1,0 +1,146 @@
+"""``wsis eval``: a baseline or a saved policy on days, with baselines, a run folder and a report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from sb3_wsis.envs.config import WSISConfig, load_config
+from sb3_wsis.envs.days import DaySource
+from sb3_wsis.errors import UserError
+from sb3_wsis.evaluation.evaluate import Evaluation, TeamFactory, evaluate, next_run_folder, write_run
+
+#: Columns of the report: metric, header, format.
+COLUMNS = (
+    ("total_profit", "profit $", "{:,.0f}"),
+    ("objective", "objective $", "{:,.0f}"),
+    ("FS", "FS MW", "{:.1f}"),
+    ("VO", "VO", "{:.0f}"),
+    ("max_ramp", "ramp MW", "{:.2f}"),
+    ("discharge_mwh", "dis. MWh", "{:.2f}"),
+)
+#: Relative columns: baseline, metric, header.
+RELATIVE = (
+    ("mpc", "total_profit", "profit /mpc"),
+    ("mpc", "FS", "FS /mpc"),
+    ("mpc", "VO", "VO /mpc"),
+    ("oracle", "objective", "obj. /oracle"),
+)
+
+
+def resolve_team(
+    controller: str | None,
+    policy: Path | None,
+    config: str | None,
+    options: dict[str, Any],
+    weights_only: bool,
+) -> tuple[str, WSISConfig, TeamFactory]:
+    """The team's name, the config it plays and a factory of fresh teams.
+
+    A policy plays on the config it was trained with unless ``config`` is given.
+    """
+    if controller is not None:
+        from sb3_wsis.controllers.registry import make_team
+
+        cfg = load_config(config)
+        make_team(controller, cfg, **options)  # fail now, not after the first day
+        return controller, cfg, lambda: make_team(controller, cfg, **options)
+    assert policy is not None
+    from sb3_wsis.hierarchical.saved_policy import load_policy
+
+    if options:
+        raise UserError("--option applies to baselines (--controller), not to --policy")
+    team = load_policy(policy, weights_only=weights_only)
+    trained = team.extra.get("config")
+    cfg = (
+        load_config(config) if config is not None else (trained if trained is not None else load_config(None))
+    )
+    team = load_policy(policy, config=cfg, weights_only=weights_only)
+    name = team.name or Path(policy).stem
+    return name, cfg, lambda: team
+
+
+def baseline_names(spec: str, exclude: str) -> list[str]:
+    """The baselines of ``--baselines`` (validated), without the evaluated controller itself."""
+    if spec.strip().lower() in ("", "none"):
+        return []
+    from sb3_wsis.controllers.registry import get_spec
+
+    names = [n.strip() for n in spec.split(",") if n.strip()]
+    for n in names:
+        get_spec(n)
+    return [n for n in names if n != exclude]
+
+
+def run_eval(
+    controller: str | None,
+    policy: Path | None,
+    days: str,
+    config: str | None,
+    out: Path | None,
+    fmt: str,
+    baselines: str,
+    options: dict[str, Any],
+    weights_only: bool,
+    console: Console,
+) -> Path:
+    """Everything ``wsis eval`` does; returns the run folder."""
+    from sb3_wsis.controllers.registry import make_team
+
+    name, cfg, factory = resolve_team(controller, policy, config, options, weights_only)
+    source = DaySource(cfg, days)
+    day_list = [source.get(n) for n in source.names]
+    bases = baseline_names(baselines, exclude=name)
+    progress = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+        disable=fmt == "json",
+    )
+    with progress:
+        task = progress.add_task(f"{name}", total=len(day_list) * (1 + len(bases)))
+
+        def tick(day: str) -> None:
+            progress.advance(task)
+
+        result = evaluate(cfg, day_list, factory, name=name, on_day=tick)
+        for base in bases:
+            progress.update(task, description=f"baseline {base}")
+            made = evaluate(cfg, day_list, lambda b=base: make_team(b, cfg), name=base, on_day=tick)  # type: ignore[misc]
+            result.baselines[base] = made.per_day
+    if name in {n.strip() for n in baselines.split(",")}:
+        result.baselines[name] = result.per_day  # asked to compare with itself: ratios of 1
+    folder = write_run(out or next_run_folder(Path("runs/eval"), name), result)
+    if fmt == "json":
+        console.print_json(json.dumps(result.to_json()))
+    else:
+        console.print(report_table(result, folder))
+    return folder
+
+
+def report_table(result: Evaluation, folder: Path) -> Table:
+    """The rich table of ``wsis eval``: metrics per day and their mean, and relative columns."""
+    relative = [(b, m, h) for b, m, h in RELATIVE if b in result.baselines]
+    rel = {b: result.relative_to(b) for b in {b for b, _, _ in relative}}
+    table = Table(title=f"{result.name} ({result.config.name} preset)", caption=f"run folder: {folder}")
+    table.add_column("day", no_wrap=True, min_width=10)
+    for _, header, _ in COLUMNS:
+        table.add_column(header, justify="right")
+    for _, _, header in relative:
+        table.add_column(header, justify="right")
+    rows = [*result.per_day.items(), ("mean", result.mean)]
+    for day, metrics in rows:
+        cells = [fmt.format(metrics[key]) for key, _, fmt in COLUMNS]
+        for base, key, _ in relative:
+            ratio = rel[base].get(day, {}).get(key)
+            cells.append("-" if ratio is None else f"{ratio:.3f}")
+        table.add_row(day, *cells, end_section=day == rows[-2][0])
+    return table
