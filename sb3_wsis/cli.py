@@ -146,6 +146,27 @@ def eval_command(
     )
 
 
+@app.command("plot")
+def plot(
+    paths: Annotated[list[Path], typer.Argument(help="Run folders, files in them, or folders of runs.")],
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("plots"),
+    kind: Annotated[str, typer.Option("--kind", help="auto, day, wind, relative or learning.")] = "auto",
+    day: Annotated[str | None, typer.Option("--day", help="The day of a day figure.")] = None,
+    start: Annotated[int | None, typer.Option("--start", help="First minute of a day figure.")] = None,
+    minutes: Annotated[
+        int | None, typer.Option("--minutes", help="Length of a day figure (minutes).")
+    ] = None,
+    baseline: Annotated[str, typer.Option("--baseline", help="Baseline of relative bars.")] = "mpc",
+    fmt: Annotated[str, typer.Option("--format", help="png, pdf, svg, comma-separated.")] = "png,pdf",
+    y: Annotated[list[str] | None, typer.Option("--y", help="Learning-curve column (repeatable).")] = None,
+) -> None:
+    """Draw the seed's figures from evaluation runs and training logs."""
+    from sb3_wsis.plotting import plot_command
+
+    for path in plot_command(paths, out, kind, day, start, minutes, baseline, fmt, y=y or None):
+        typer.echo(str(path))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``wsis``: run the app, turn user errors into one message and status 2.
 
