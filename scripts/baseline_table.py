@@ -33,9 +33,9 @@ def main() -> None:
         ev.baselines = {b: runs[b].per_day for b in ("no-battery", "mpc", "oracle")}
         write_run(args.out / name, ev)
     print(f"Preset `{cfg.name}`; objective = revenue - degradation - penalty ($).\n")
-    print(
-        "| day | controller | objective / oracle | profit ($) | profit / MPC | FS (MW) | FS / MPC | VO | VO / MPC | discharge (MWh) |"
-    )
+    header = ["day", "controller", "objective / oracle", "profit ($)", "profit / MPC", "FS (MW)", "FS / MPC"]
+    header += ["VO", "VO / MPC", "discharge (MWh)"]
+    print("| " + " | ".join(header) + " |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for day in [*source.names, "mean"]:
         for name, ev in runs.items():
