@@ -71,6 +71,18 @@ def demo(
     console.print(table)
 
 
+def _register_train() -> None:
+    from sb3_wsis.training.cli import train_command
+
+    # rl-zoo's space-separated `-params a:1 b:2`: the values after the first arrive as extra args.
+    app.command("train", context_settings={"allow_extra_args": True, "ignore_unknown_options": True})(
+        train_command
+    )
+
+
+_register_train()
+
+
 def _parse_options(pairs: list[str], what: str) -> dict[str, object]:
     """``key=value`` pairs to a mapping; values are read as YAML scalars (numbers, booleans)."""
     import yaml

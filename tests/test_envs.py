@@ -133,3 +133,18 @@ def test_grid_power_before_minute_zero_follows_the_first_decision() -> None:
     # Steady operation before the episode at the inductions of the first decision: no jump.
     assert rec["P_FG"] == 0.0
     assert not np.allclose(rec["alpha_command"], 1 / 3)
+
+
+def test_battery_revenue_drops_only_the_farm_revenue() -> None:
+    grid = WSISLowerEnv("seed", days="test", config_overrides=SHORT)
+    battery = WSISLowerEnv("seed", days="test", config_overrides={**SHORT, "reward.lower_revenue": "battery"})
+    grid.reset(seed=0)
+    battery.reset(seed=0)
+    for k in range(30):
+        action = np.array([np.cos(k)], dtype=np.float32)
+        _, r_grid, _, _, rec = grid.step(action)
+        _, r_bat, _, _, _ = battery.step(action)
+        assert r_grid - r_bat == pytest.approx(rec["price"] * rec["P_W"] / 60.0)
+        assert r_bat == pytest.approx(
+            -rec["price"] * rec["P_B"] / 60.0 - rec["C_deg"] - 5.0 * rec["P_VG"] - 10.0 * rec["G_L"]
+        )

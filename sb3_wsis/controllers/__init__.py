@@ -7,6 +7,7 @@ from sb3_wsis.controllers.forecast import (
     PersistenceForecast,
     planned_farm_power,
 )
+from sb3_wsis.controllers.learned import PolicyController, policy_controller
 from sb3_wsis.controllers.lp import BatteryLP, LPPlan, Terminal
 from sb3_wsis.controllers.mpc import MPCLower
 from sb3_wsis.controllers.oracle import OracleLower
@@ -30,6 +31,7 @@ __all__ = [
     "OracleLower",
     "PerfectForecast",
     "PersistenceForecast",
+    "PolicyController",
     "RampLimiterLower",
     "Team",
     "Terminal",
@@ -39,4 +41,5 @@ __all__ = [
     "make_team",
     "optimal_inductions",
     "planned_farm_power",
+    "policy_controller",
 ]

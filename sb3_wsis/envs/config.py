@@ -317,12 +317,20 @@ class RewardConfig(_Section):
     :param kappa: weight of the induction safety penalty G_U (per unit of induction), seed 10.
     :param scale: factor applied to every reward the environments return (not to metrics);
         1 keeps the seed's dollars.
+    :param lower_revenue: the revenue term of the battery agent's reward (Eq. 28): ``grid``
+        is the seed's ``Pr * P_G * dt``; ``battery`` keeps only the battery's share
+        ``-Pr * P_B * dt``. The dropped ``Pr * P_W * dt`` does not depend on any battery action
+        (the battery cannot change the wind or the farm), so every battery policy's return
+        moves by the same amount and the optimal policy is unchanged, while the critic no longer
+        has to predict the farm's future revenue. Only the lower environment reads it; the
+        joint and upper agents control P_W and keep the farm's revenue.
     """
 
     beta1: float = 5.0
     beta2: float = 10.0
     kappa: float = 10.0
     scale: float = 1.0
+    lower_revenue: Literal["grid", "battery"] = "grid"
 
     def validate(self, prefix: str) -> None:
         for name in ("beta1", "beta2", "kappa"):

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.envs.config import DT_HOURS
 from sb3_wsis.envs.spaces import LOWER_OBS
 
 
@@ -37,8 +38,16 @@ class WSISLowerEnv(WSISEnv):
     ) -> None:
         super().__init__(config, days, config_overrides)
         self.upper = self._inner(upper, GreedyUpper, "upper")
+        self._battery_revenue = self.config.reward.lower_revenue == "battery"
         self.observation_space = self._obs_space(len(LOWER_OBS))
         self.action_space = self._box(1, 1.0)
+
+    def lower_reward(self, record: Mapping[str, Any]) -> float:
+        """Eqs. (28)-(29); with ``reward.lower_revenue = battery`` without the farm's revenue."""
+        reward = super().lower_reward(record)
+        if self._battery_revenue:
+            reward -= self._scale * record["price"] * record["P_W"] * DT_HOURS
+        return reward
 
     def _start(self, context: EpisodeContext) -> NDArray[np.float32]:
         self.upper.reset(context)

@@ -1,0 +1,152 @@
+"""Training speed: PAMA-DDPG's bi-level trainer versus stock SB3 ``DDPG.learn()``.
+
+    python benchmarks/train_speed.py [--steps N] [--repeats R] [--threads T] [--adam MODE]
+    python benchmarks/train_speed.py --before-after     # default settings vs the tuned ones
+
+Both train on the lower environment (``sb3_wsis/WSISLower-v0``, one step = one minute) with
+the same networks (default the seed's 400-300-400, ReLU) and batch size (32), after a warm-up
+of ``--warmup`` steps that fills the replay buffers and passes ``learning_starts``, so every
+timed step does one gradient update of the battery agent; PAMA-DDPG also updates its upper
+agent after each of its decisions (every ``f = 5`` minutes: 1/f more updates) and adds the
+PINN term. Reported: environment (lower) steps per second of each, median over interleaved
+repeats, and their ratio. Goal (issue 4): PAMA-DDPG >= 0.9x stock DDPG per lower step.
+
+``--threads`` sets ``torch.set_num_threads`` and ``--adam`` the Adam implementation
+(``default``: torch's choice, the per-tensor loop on CPU; ``foreach``; ``fused``), for both.
+``--hog N`` runs N busy-looping processes meanwhile, to measure on cores shared with other work
+(a CI runner, a parallel test suite) reproducibly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import platform
+import statistics
+import time
+
+import numpy as np
+import torch as th
+from stable_baselines3 import DDPG
+
+import sb3_wsis
+from sb3_wsis.envs.lower import WSISLowerEnv
+from sb3_wsis.hierarchical import AgentSettings, BilevelTrainer
+from sb3_wsis.hierarchical.noise import GaussianNoise
+
+
+def optimizer_kwargs(adam: str) -> dict[str, bool]:
+    return {} if adam == "default" else {adam: True}
+
+
+def stock_rate(args: argparse.Namespace, seed: int) -> float:
+    env = WSISLowerEnv(args.preset, days="train", config_overrides=overrides(args))
+    model = DDPG(
+        "MlpPolicy",
+        env,
+        learning_rate=1e-2,
+        batch_size=args.batch,
+        tau=1e-3,
+        learning_starts=args.warmup,
+        buffer_size=100_000,
+        action_noise=GaussianNoise(0.1, 1, seed),
+        policy_kwargs={"net_arch": args.net, "optimizer_kwargs": optimizer_kwargs(args.adam)},
+        seed=seed,
+    )
+    model.learn(args.warmup + 1)
+    t0 = time.perf_counter()
+    model.learn(args.steps, reset_num_timesteps=False)
+    return args.steps / (time.perf_counter() - t0)
+
+
+def pama_rate(args: argparse.Namespace, seed: int) -> float:
+    kwargs = {
+        "learning_rate": 1e-2,
+        "actor_learning_rate": 1e-4,
+        "batch_size": args.batch,
+        "tau": 1e-3,
+        "learning_starts": args.warmup,
+        "buffer_size": 100_000,
+        "policy_kwargs": {"net_arch": args.net, "optimizer_kwargs": optimizer_kwargs(args.adam)},
+    }
+    upper = AgentSettings("CentralisedCriticPolicy", dict(kwargs), "normal", 0.1)
+    lower = AgentSettings("CentralisedCriticPolicy", dict(kwargs, omega_f=0.1), "normal", 0.1)
+    trainer = BilevelTrainer(args.preset, upper, lower, config_overrides=overrides(args), seed=seed)
+    trainer.learn(args.warmup + 1)
+    t0 = time.perf_counter()
+    trainer.learn(args.warmup + 1 + args.steps)
+    return args.steps / (time.perf_counter() - t0)
+
+
+def overrides(args: argparse.Namespace) -> dict[str, float | int]:
+    return {"reward.scale": 0.01, "episode.minutes": args.minutes}
+
+
+def measure(args: argparse.Namespace) -> tuple[float, float]:
+    """Median steps/s of stock DDPG and PAMA-DDPG, interleaved so load changes hit both."""
+    if args.threads:
+        th.set_num_threads(args.threads)
+    stock, pama = [], []
+    for r in range(args.repeats):
+        stock.append(stock_rate(args, r))
+        pama.append(pama_rate(args, r))
+    return statistics.median(stock), statistics.median(pama)
+
+
+def _spin() -> None:
+    while True:
+        pass
+
+
+def report(label: str, args: argparse.Namespace, stock: float, pama: float) -> None:
+    print(
+        f"{label:28s} threads={th.get_num_threads()} adam={args.adam:8s} "
+        f"stock DDPG {stock:7.1f} steps/s   PAMA-DDPG {pama:7.1f} steps/s   ratio {pama / stock:.2f}",
+        flush=True,
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--steps", type=int, default=1500, help="timed lower steps per run")
+    parser.add_argument(
+        "--warmup", type=int, default=200, help="steps before the timed ones (learning_starts)"
+    )
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
+    parser.add_argument("--adam", choices=("default", "foreach", "fused"), default="default")
+    parser.add_argument("--net", type=lambda s: [int(x) for x in s.split(",")], default=[400, 300, 400])
+    parser.add_argument("--batch", type=int, default=32)
+    parser.add_argument("--minutes", type=int, default=1440, help="episode length")
+    parser.add_argument("--preset", default="realistic")
+    parser.add_argument(
+        "--before-after", action="store_true", help="default settings, then threads=1 + fused Adam"
+    )
+    parser.add_argument("--hog", type=int, default=0, help="busy processes running meanwhile (shared cores)")
+    args = parser.parse_args()
+    hogs = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(args.hog)]
+    for hog in hogs:
+        hog.start()
+    print(
+        f"python {platform.python_version()}, torch {th.__version__}, sb3_wsis {sb3_wsis.__version__}, "
+        f"net {args.net}, batch {args.batch}, {args.steps} timed steps x {args.repeats} repeats, "
+        f"{args.hog} busy processes beside"
+    )
+    try:
+        if args.before_after:
+            args.threads, args.adam = 0, "default"
+            report("before (torch defaults)", args, *measure(args))
+            args.threads, args.adam = 1, "fused"
+            report("after (1 thread, fused Adam)", args, *measure(args))
+        else:
+            report("measured", args, *measure(args))
+    finally:
+        for hog in hogs:
+            hog.terminate()
+
+
+if __name__ == "__main__":
+    np.set_printoptions(precision=3)
+    main()

@@ -1,0 +1,172 @@
+"""The two agents as SB3 models driven by a hand-written loop.
+
+An SB3 model needs an environment at construction for its spaces; the bi-level trainer drives
+the plant itself, so each model gets a :class:`SpacesEnv` that only carries the spaces.
+:class:`AgentSettings` is one agent's hyperparameters (what a zoo config gives); the loop uses
+SB3's private pieces (``_sample_action``, ``replay_buffer.add``, ``train``, ``num_timesteps``,
+``_update_current_progress_remaining``) exactly as ``OffPolicyAlgorithm.learn`` does, with the
+``learning_starts`` / ``train_freq`` / ``gradient_steps`` gating of :class:`UpdateGate`. These
+are private APIs: the package pins ``stable-baselines3>=2.9.2,<2.10`` and tests the loop.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+
+from sb3_wsis.hierarchical.noise import Seed, make_noise
+from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+
+
+class SpacesEnv(gym.Env):
+    """An environment that only declares spaces (for building models driven by hand).
+
+    :param observation_space: the agent's observation space.
+    :param action_space: the agent's action space.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+
+    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+        super().__init__()
+        self.observation_space = observation_space
+        self.action_space = action_space
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        raise RuntimeError(
+            "this model is driven by the bi-level trainer (sb3_wsis.hierarchical.BilevelTrainer); "
+            "it has no environment of its own to learn() on"
+        )
+
+    def step(self, action: Any) -> Any:
+        raise RuntimeError("SpacesEnv only carries spaces")
+
+
+#: Model arguments an agent's settings may carry (PINNDDPG's constructor arguments).
+MODEL_KEYS = (
+    "learning_rate",
+    "actor_learning_rate",
+    "buffer_size",
+    "learning_starts",
+    "batch_size",
+    "tau",
+    "gamma",
+    "train_freq",
+    "gradient_steps",
+    "omega_u",
+    "omega_f",
+    "policy_kwargs",
+    "device",
+)
+
+
+@dataclass(frozen=True)
+class AgentSettings:
+    """One agent's hyperparameters.
+
+    :param policy: SB3 policy name or class (``MlpPolicy``, ``CentralisedCriticPolicy``).
+    :param model_kwargs: arguments of :class:`~sb3_wsis.policies.PINNDDPG` (see :data:`MODEL_KEYS`).
+    :param noise_type: exploration noise (``normal``, ``ornstein-uhlenbeck`` or ``None``).
+    :param noise_std: its standard deviation in units of the [-1, 1] action.
+    """
+
+    policy: str | type = "MlpPolicy"
+    model_kwargs: dict[str, Any] = field(default_factory=dict)
+    noise_type: str | None = "normal"
+    noise_std: float = 0.1
+
+    def with_kwargs(self, **kwargs: Any) -> AgentSettings:
+        """A copy with some model arguments replaced."""
+        return replace(self, model_kwargs={**self.model_kwargs, **kwargs})
+
+
+def build_agent(
+    settings: AgentSettings,
+    observation_space: gym.Space,
+    action_space: gym.spaces.Box,
+    seed: int | None,
+    noise_seed: Seed,
+) -> PINNDDPG:
+    """A :class:`PINNDDPG` model over :class:`SpacesEnv` (not learn()-able on its own).
+
+    :param settings: the agent's hyperparameters.
+    :param observation_space: its observation space.
+    :param action_space: its action space.
+    :param seed: the model's seed (SB3 seeds Python, NumPy, torch and the action space with it).
+    :param noise_seed: seed of the exploration noise's own generator.
+    """
+    noise = make_noise(settings.noise_type, settings.noise_std, int(np.prod(action_space.shape)), noise_seed)
+    return PINNDDPG(
+        settings.policy,
+        SpacesEnv(observation_space, action_space),
+        action_noise=noise,
+        seed=seed,
+        **settings.model_kwargs,
+    )
+
+
+def start_session(model: PINNDDPG, logger: Logger, total_timesteps: int) -> None:
+    """What ``_setup_learn`` would do for a model driven by hand.
+
+    :param model: the model.
+    :param logger: its logger (SB3's ``train()`` records into it).
+    :param total_timesteps: the model's own step budget (its learning-rate schedule runs on it).
+    """
+    model.set_logger(logger)
+    model.start_time = time.time_ns()
+    model._num_timesteps_at_start = model.num_timesteps
+    model._total_timesteps = max(int(total_timesteps), 1)
+    if model.ep_info_buffer is None:
+        model.ep_info_buffer = deque(maxlen=model._stats_window_size)
+        model.ep_success_buffer = deque(maxlen=model._stats_window_size)
+    if model.action_noise is not None:
+        model.action_noise.reset()
+
+
+class UpdateGate:
+    """``OffPolicyAlgorithm.learn``'s update rule for a model stepped by hand.
+
+    A "rollout" is ``train_freq`` steps (or episodes); after each one, if the model has more than
+    ``learning_starts`` steps, it does ``gradient_steps`` updates (``-1``: one per step of the
+    rollout).
+
+    :param model: the model (its ``train_freq`` converted to :class:`TrainFreq`).
+    """
+
+    def __init__(self, model: PINNDDPG) -> None:
+        self.model = model
+        freq = model.train_freq
+        assert isinstance(freq, TrainFreq), "the model's train_freq is converted in _setup_model"
+        self.freq = freq
+        self.steps = 0
+        self.episodes = 0
+
+    def step(self, episode_done: bool) -> int:
+        """Count one step (and the episode's end); update when a rollout completes.
+
+        :param episode_done: whether this step ended an episode.
+        :return: the number of gradient steps done.
+        """
+        self.steps += 1
+        self.episodes += int(episode_done)
+        if self.freq.unit == TrainFrequencyUnit.STEP:
+            complete = self.steps >= self.freq.frequency
+        else:
+            complete = self.episodes >= self.freq.frequency
+        if not complete:
+            return 0
+        steps, self.steps, self.episodes = self.steps, 0, 0
+        model = self.model
+        if model.num_timesteps > 0 and model.num_timesteps > model.learning_starts:
+            gradient_steps = model.gradient_steps if model.gradient_steps >= 0 else steps
+            if gradient_steps > 0:
+                model.train(gradient_steps=gradient_steps, batch_size=model.batch_size)
+                return gradient_steps
+        return 0

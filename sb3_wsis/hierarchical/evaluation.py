@@ -1,0 +1,128 @@
+"""Evaluation during training on the validation days (never the test days).
+
+Both training paths (the bi-level trainer and the single-agent DDPG's ``learn()``) evaluate the
+same way: the current actors, deterministic, play the first ``n_days`` validation days through
+the evaluation runner (:func:`~sb3_wsis.evaluation.runner.play_day`), the one path that plays
+every controller. The score of a day is the sum of the lower reward over the day (Eqs. 28-29,
+scaled by ``reward.scale``), i.e. ``metrics["objective"] * reward.scale``: the same quantity for
+every algorithm, so best models compare. Results go to ``evaluations.npz`` in the layout of SB3's
+``EvalCallback`` (``timesteps``, ``results``, ``ep_lengths``) plus the seed's metrics per day
+(``FS``, ``VO``, ``total_profit``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_wsis.common.io import atomic_write
+from sb3_wsis.controllers.base import Team
+from sb3_wsis.envs.config import WSISConfig
+from sb3_wsis.envs.days import DaySource
+from sb3_wsis.errors import ConfigError
+from sb3_wsis.evaluation.runner import play_day
+
+#: Per-day metrics kept in ``evaluations.npz`` besides the reward.
+EXTRA_METRICS = ("FS", "VO", "total_profit", "objective")
+
+
+@dataclass
+class EvaluationResult:
+    """One evaluation.
+
+    :param timesteps: training steps when it ran.
+    :param rewards: score per day.
+    :param lengths: minutes per day.
+    :param metrics: per-day values of :data:`EXTRA_METRICS`.
+    :param is_best: whether the mean score is the best so far.
+    """
+
+    timesteps: int
+    rewards: list[float]
+    lengths: list[int]
+    metrics: dict[str, list[float]]
+    is_best: bool = False
+
+    @property
+    def mean_reward(self) -> float:
+        """Mean score over the days."""
+        return float(np.mean(self.rewards))
+
+
+@dataclass
+class ValidationEvaluator:
+    """Plays a team on validation days and keeps the history and the best score.
+
+    :param config: the config the policies train on (episode length included).
+    :param n_days: how many validation days (the first ones of ``data.validation``).
+    :param log_path: where to write ``evaluations.npz`` (``None``: nowhere).
+    """
+
+    config: WSISConfig
+    n_days: int = 1
+    log_path: Path | None = None
+    history: list[EvaluationResult] = field(default_factory=list)
+    best_mean_reward: float = -np.inf
+
+    def __post_init__(self) -> None:
+        self._source = DaySource(self.config, "validation")
+        names = self._source.names
+        if not 1 <= self.n_days <= len(names):
+            raise ConfigError(
+                f"n_eval_episodes: must be in [1, {len(names)}] validation days, got {self.n_days}"
+            )
+        self.days = names[: self.n_days]
+
+    def evaluate(self, team: Team, timesteps: int) -> EvaluationResult:
+        """Play the days, record the result, and write ``evaluations.npz``."""
+        scale = self.config.reward.scale
+        rewards, lengths, metrics = [], [], {k: [] for k in EXTRA_METRICS}
+        for name in self.days:
+            m = play_day(self.config, self._source.get(name), team).metrics
+            rewards.append(float(m["objective"]) * scale)
+            lengths.append(int(m["minutes"]))
+            for k in EXTRA_METRICS:
+                metrics[k].append(float(m[k]))
+        result = EvaluationResult(timesteps, rewards, lengths, metrics)
+        if result.mean_reward > self.best_mean_reward:
+            self.best_mean_reward = result.mean_reward
+            result.is_best = True
+        self.history.append(result)
+        if self.log_path is not None:
+            self.write(self.log_path)
+        return result
+
+    def write(self, path: Path) -> None:
+        """Write the history as ``evaluations.npz`` (atomically)."""
+        arrays: dict[str, Any] = {
+            "timesteps": np.array([r.timesteps for r in self.history], dtype=np.int64),
+            "results": np.array([r.rewards for r in self.history], dtype=np.float64),
+            "ep_lengths": np.array([r.lengths for r in self.history], dtype=np.int64),
+        }
+        for k in EXTRA_METRICS:
+            arrays[k] = np.array([r.metrics[k] for r in self.history], dtype=np.float64)
+
+        def write(tmp: Path) -> None:
+            with open(tmp, "wb") as fh:  # a file object: np.savez would append ".npz" to a name
+                np.savez(fh, **arrays)
+
+        atomic_write(Path(path), write)
+
+    def state_dict(self) -> dict[str, Any]:
+        """JSON state for checkpoints."""
+        return {
+            "best_mean_reward": None if not np.isfinite(self.best_mean_reward) else self.best_mean_reward,
+            "history": [
+                {"timesteps": r.timesteps, "rewards": r.rewards, "lengths": r.lengths, "metrics": r.metrics}
+                for r in self.history
+            ],
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`'s output."""
+        best = state.get("best_mean_reward")
+        self.best_mean_reward = -np.inf if best is None else float(best)
+        self.history = [EvaluationResult(**h) for h in state.get("history", [])]

@@ -1,0 +1,539 @@
+"""The two-agent trainer: the seed's Algorithm 1 (PAMA-DDPG, and MA-DDPG without the PINN term).
+
+One environment serves both agents: :class:`BilevelTrainingEnv`, the battery environment
+(``sb3_wsis/WSISLower-v0``) with the trainer's :class:`UpperAgentHook` as its upper controller.
+Per episode (Algorithm 1, lines 2-19):
+
+- every ``f`` minutes the environment asks the hook for inductions (before the battery acts in
+  that minute). The hook closes the previous upper transition: observation at the previous
+  decision, its stored action, the summed upper reward of the ``f`` minutes (Eqs. 26-27, from
+  the plant's per-minute records) and this decision's observation; stores it, updates the upper
+  agent (lines 17-18), and only then picks the next upper action with exploration (line 7);
+- every minute in between, the upper agent is frozen and the battery agent picks ``P_B`` with
+  exploration (line 10), the plant steps, the lower transition is stored and the lower agent
+  updates (lines 11-14), with the PINN actor loss for PAMA-DDPG;
+- a day ends by its time limit: the last transitions of both agents are stored with
+  ``TimeLimit.truncated`` so the critics bootstrap through it (a day is not a terminal state).
+
+Discounting: the lower agent discounts per minute with ``gamma``; the upper agent's transition
+spans ``f`` minutes (a semi-Markov step), so its model's ``gamma`` is ``gamma ** f`` unless its
+settings give one. Its ``learning_starts`` defaults to the lower one divided by ``f`` (the same
+warm-up in minutes). Learning starts, train frequency and gradient steps apply per agent in its
+own steps (:class:`~sb3_wsis.hierarchical.agents.UpdateGate`), exactly as SB3's ``learn()``.
+
+Evaluation, checkpoints and the progress bar run on the lower agent's clock (minutes of
+training). The upper reward is the only number computed here from the records, as
+:class:`~sb3_wsis.envs.upper.WSISUpperEnv` computes it (``tests/test_trainer.py`` checks both agree).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import random
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from numpy.typing import NDArray
+from stable_baselines3.common.logger import Logger, configure
+from stable_baselines3.common.monitor import ResultsWriter
+
+from sb3_wsis.common.io import atomic_write_json
+from sb3_wsis.controllers.base import BaseController, Level, Team
+from sb3_wsis.controllers.learned import PolicyController
+from sb3_wsis.envs.base import ConfigLike, resolve_config
+from sb3_wsis.envs.config import DT_HOURS
+from sb3_wsis.envs.lower import WSISLowerEnv
+from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, UpdateGate, build_agent, start_session
+from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
+from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator
+from sb3_wsis.hierarchical.observations import BilevelLayout, add_batch_axis, induction_names
+from sb3_wsis.hierarchical.progress import TrainingProgress
+from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
+from sb3_wsis.hierarchical.signals import GracefulStop
+from sb3_wsis.policies.pinn_ddpg import PINNDDPG, PhysicsSpec
+
+
+def upper_minute_reward(record: Mapping[str, Any], kappa: float, scale: float) -> float:
+    """One minute's share of the upper reward, Eqs. (26)-(27), as ``WSISUpperEnv.step`` sums it.
+
+    ``Pr * P_W * dt`` for the minute, minus ``kappa`` times the induction clipping distance that
+    the plant reports (in ``G_U``) on the decision minute's record; times ``reward.scale``.
+    """
+    return scale * (record["price"] * record["P_W"] * DT_HOURS - kappa * record["G_U"])
+
+
+class UpperAgentHook(BaseController):
+    """The upper controller the trainer puts inside the environment.
+
+    :param decide: called with the upper observation at each decision; returns the action.
+    """
+
+    level: ClassVar[Level] = "upper"
+    name: ClassVar[str] = "upper agent (training)"
+
+    def __init__(self, decide: Callable[[NDArray[np.float32]], NDArray[np.float32]]) -> None:
+        super().__init__()
+        self._decide = decide
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        return self._decide(obs)
+
+
+class BilevelTrainingEnv(WSISLowerEnv):
+    """The battery environment that hands each minute's record to a listener.
+
+    ``WSISLowerEnv.step`` computes the minute's reward from its record before it asks the upper
+    controller for the next decision, so the listener has the whole ``f`` minutes when the
+    upper agent's transition closes.
+
+    :param on_record: called with every minute's record.
+    """
+
+    def __init__(
+        self,
+        config: ConfigLike,
+        upper: BaseController,
+        on_record: Callable[[Mapping[str, Any]], None],
+        days: str = "train",
+    ) -> None:
+        self.on_record = on_record
+        super().__init__(config, days=days, upper=upper)
+
+    def lower_reward(self, record: Mapping[str, Any]) -> float:
+        self.on_record(record)
+        return super().lower_reward(record)
+
+
+def _log_formats(verbose: int) -> list[str]:
+    formats = ["csv"]
+    # SB3's TensorBoard writer needs the tensorboard package; CSV alone otherwise.
+    if importlib.util.find_spec("tensorboard") is not None:
+        formats.append("tensorboard")
+    if verbose > 0:
+        formats.append("stdout")
+    return formats
+
+
+def rng_state() -> dict[str, Any]:
+    """The global generators SB3 uses (replay sampling, torch init and target noise) as JSON."""
+    np_state = np.random.get_state()  # noqa: NPY002  (SB3's replay sampling uses the legacy one)
+    return {
+        "numpy": [np_state[0], np_state[1].tolist(), *np_state[2:]],
+        "torch": th.get_rng_state().tolist(),
+        "python": [random.getstate()[0], list(random.getstate()[1]), random.getstate()[2]],
+    }
+
+
+def set_rng_state(state: Mapping[str, Any]) -> None:
+    """Restore :func:`rng_state`'s output."""
+    kind, keys, pos, has_gauss, cached = state["numpy"]
+    legacy = (kind, np.asarray(keys, dtype=np.uint32), pos, has_gauss, cached)
+    np.random.set_state(legacy)  # noqa: NPY002
+    th.set_rng_state(th.tensor(state["torch"], dtype=th.uint8))
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+
+
+class BilevelTrainer:
+    """Trains the upper (farm) and lower (battery) agents together, Algorithm 1.
+
+    :param config: the system config (preset name, YAML path, mapping or :class:`WSISConfig`).
+    :param upper: the upper agent's hyperparameters.
+    :param lower: the lower agent's hyperparameters (``omega_f > 0`` makes it PAMA-DDPG).
+    :param config_overrides: dotted config keys (e.g. ``{"episode.minutes": 120}``).
+    :param centralised: centralised critics (MA-DDPG) or independent learners.
+    :param seed: seed of everything (models, noise, training days).
+    :param algo: the algorithm's name in manifests and logs.
+    :param run_dir: where logs, evaluations, the best model and checkpoints go (``None``:
+        nowhere; nothing is written).
+    :param eval_freq: evaluate every this many lower steps (0: never).
+    :param n_eval_episodes: how many validation days an evaluation plays.
+    :param save_freq: checkpoint every this many lower steps (0: only at the end or on a stop).
+    :param save_replay_buffer: put the replay buffers in checkpoints (needed to resume them).
+    :param keep_checkpoints: how many checkpoints to keep (``None``: all).
+    :param log_interval: dump the SB3 logs every this many episodes.
+    :param resume_from: a checkpoint folder to continue from (models, buffers, counters and
+        generator states); the other arguments must be the original ones.
+    :param verbose: 1 adds SB3's stdout log.
+    """
+
+    def __init__(
+        self,
+        config: ConfigLike,
+        upper: AgentSettings,
+        lower: AgentSettings,
+        config_overrides: Mapping[str, Any] | None = None,
+        centralised: bool = True,
+        seed: int = 0,
+        algo: str = "pama_ddpg",
+        run_dir: str | Path | None = None,
+        eval_freq: int = 0,
+        n_eval_episodes: int = 1,
+        save_freq: int = 0,
+        save_replay_buffer: bool = False,
+        keep_checkpoints: int | None = None,
+        log_interval: int = 1,
+        resume_from: str | Path | None = None,
+        verbose: int = 0,
+    ) -> None:
+        self.config = resolve_config(config, config_overrides)
+        self.algo = algo
+        self.seed = int(seed)
+        self.f = self.config.episode.f
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        self.eval_freq = int(eval_freq)
+        self.save_freq = int(save_freq)
+        self.save_replay_buffer = bool(save_replay_buffer)
+        self.log_interval = int(log_interval)
+        self.verbose = verbose
+        self.hook = UpperAgentHook(self._upper_decision)
+        self.env = BilevelTrainingEnv(self.config, upper=self.hook, on_record=self._on_minute)
+        self.layout = BilevelLayout(self.config.n_turbines, self.env.scales.power_bound, centralised)
+        self._kappa, self._scale = self.config.reward.kappa, self.config.reward.scale
+        self._idle_action = np.array([self.env.scaling.battery_action(0.0)], dtype=np.float32)
+        self.evaluator = ValidationEvaluator(
+            self.config,
+            n_eval_episodes,
+            self.run_dir / "evaluations.npz" if self.run_dir is not None else None,
+        )
+        self.checkpoints = (
+            CheckpointStore(self.run_dir / "checkpoints", keep_checkpoints) if self.run_dir else None
+        )
+        self.episodes = 0
+        self.session = 0
+        self.total_timesteps = 0
+        self.interrupted = False
+        self._reset_seed: int | None = self.seed
+        state = None
+        if resume_from is None:
+            self.upper, self.lower = self._build(upper, lower)
+        else:
+            state = self._load(Path(resume_from))
+        self.upper_gate = UpdateGate(self.upper)
+        self.lower_gate = UpdateGate(self.lower)
+        if state is not None:
+            set_rng_state(state["rng"])
+        # Per-episode state of the loop.
+        self._pending: tuple[Any, np.ndarray] | None = None
+        self._upper_reward = 0.0
+        self._upper_return = 0.0
+        self._upper_decisions = 0
+        self._upper_action = np.zeros(self.config.n_turbines, dtype=np.float32)
+        self._last_lower_action = self._idle_action.copy()
+        self._monitor: ResultsWriter | None = None
+        self._progress: TrainingProgress | None = None
+
+    # -- construction ----------------------------------------------------------------------------
+    def _settings(self, upper: AgentSettings, lower: AgentSettings) -> tuple[AgentSettings, AgentSettings]:
+        """Fill the defaults that depend on the two clocks and on the plant."""
+        lower_kw = dict(lower.model_kwargs)
+        # The residual's columns (also measured, not trained on, when omega_f = 0).
+        lower_kw.setdefault("physics_spec", PhysicsSpec.fields_of(self.env.physics_spec()))
+        upper_kw = dict(upper.model_kwargs)
+        upper_kw.setdefault("gamma", float(lower_kw.get("gamma", 0.99)) ** self.f)
+        upper_kw.setdefault("learning_starts", math.ceil(int(lower_kw.get("learning_starts", 100)) / self.f))
+        if float(upper_kw.get("omega_f", 0.0)) > 0:
+            raise ValueError(
+                "omega_f applies to the battery agent (the power-smoothing residual), not the upper one"
+            )
+        return AgentSettings(upper.policy, upper_kw, upper.noise_type, upper.noise_std), AgentSettings(
+            lower.policy, lower_kw, lower.noise_type, lower.noise_std
+        )
+
+    def _build(self, upper: AgentSettings, lower: AgentSettings) -> tuple[PINNDDPG, PINNDDPG]:
+        upper, lower = self._settings(upper, lower)
+        n = self.config.n_turbines
+        box = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        # The lower model is built last, so the global generators end seeded with `seed`, as a
+        # stock DDPG(seed=seed) would leave them; each noise has its own stream.
+        upper_model = build_agent(
+            upper, self.layout.upper.space, box, self.seed + 1, noise_seed=[self.seed, 1]
+        )  # type: ignore[arg-type]
+        lower_model = build_agent(
+            lower,
+            self.layout.lower.space,
+            spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32),
+            self.seed,
+            noise_seed=[self.seed, 0],
+        )
+        return upper_model, lower_model
+
+    def _load(self, checkpoint: Path) -> dict[str, Any]:
+        state = read_trainer_state(checkpoint)
+        n = self.config.n_turbines
+        envs = {
+            "upper": SpacesEnv(self.layout.upper.space, spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)),
+            "lower": SpacesEnv(self.layout.lower.space, spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)),
+        }
+        models = {}
+        for role, env in envs.items():
+            model = PINNDDPG.load(checkpoint / f"{role}.zip", env=env, device="cpu")
+            buffer = checkpoint / f"{role}_replay_buffer.pkl"
+            if buffer.is_file():
+                model.load_replay_buffer(buffer)
+            model.action_space.np_random.bit_generator.state = state["action_space_rng"][role]
+            models[role] = model
+        self.upper, self.lower = models["upper"], models["lower"]
+        self.episodes = int(state["episodes"])
+        self.session = int(state["session"]) + 1
+        self.total_timesteps = int(state["total_timesteps"])
+        self.evaluator.load_state_dict(state["evaluator"])
+        self.env.np_random = np.random.Generator(np.random.PCG64())
+        self.env.np_random.bit_generator.state = state["env_rng"]
+        self._reset_seed = None
+        return state
+
+    # -- the upper agent -----------------------------------------------------------------------
+    def _on_minute(self, record: Mapping[str, Any]) -> None:
+        self._upper_reward += upper_minute_reward(record, self._kappa, self._scale)
+
+    def _upper_decision(self, upper_obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        # The lower state before the new inductions act: P_W at the held inductions.
+        view = self.env.lower_observation()
+        obs = self.layout.upper_observation(upper_obs, view, self._last_lower_action)
+        if self._pending is not None:
+            self._close_upper(obs, done=False, truncated=False)
+        model = self.upper
+        model._last_obs = add_batch_axis(obs)  # type: ignore[assignment]
+        action, buffer_action = model._sample_action(model.learning_starts, model.action_noise, 1)
+        self._pending = (obs, buffer_action)
+        self._upper_action = np.asarray(buffer_action[0], dtype=np.float32)
+        self._upper_decisions += 1
+        return np.asarray(action[0], dtype=np.float32)
+
+    def _close_upper(self, next_obs: Any, done: bool, truncated: bool) -> None:
+        assert self._pending is not None
+        obs, buffer_action = self._pending
+        model = self.upper
+        reward = self._upper_reward
+        model.replay_buffer.add(  # type: ignore[union-attr]
+            add_batch_axis(obs),  # type: ignore[arg-type]
+            add_batch_axis(next_obs),  # type: ignore[arg-type]
+            buffer_action,
+            np.array([reward], dtype=np.float32),
+            np.array([done]),
+            [{"TimeLimit.truncated": truncated}],
+        )
+        model.num_timesteps += 1
+        model._update_current_progress_remaining(model.num_timesteps, model._total_timesteps)
+        self._upper_return += reward
+        self._pending = None
+        self._upper_reward = 0.0
+        self.upper_gate.step(episode_done=done)
+
+    # -- the loop ----------------------------------------------------------------------------------
+    def _loggers(self) -> dict[str, Logger]:
+        out = {}
+        for role in ("upper", "lower"):
+            if self.run_dir is None:
+                out[role] = Logger(folder=None, output_formats=[])
+            else:
+                name = role if self.session == 0 else f"{role}_{self.session}"
+                out[role] = configure(str(self.run_dir / "logs" / name), _log_formats(self.verbose))
+        return out
+
+    def learn(self, total_timesteps: int, progress_bar: bool = False) -> BilevelTrainer:
+        """Train until the lower agent has ``total_timesteps`` steps (minutes) in all.
+
+        Stops early, with a final checkpoint, on Ctrl-C or SIGTERM (:attr:`interrupted`).
+
+        :param total_timesteps: the run's budget in lower steps (a resumed run counts its past).
+        :param progress_bar: show the rich progress bar.
+        """
+        self.total_timesteps = int(total_timesteps)
+        loggers = self._loggers()
+        start_session(self.lower, loggers["lower"], self.total_timesteps)
+        start_session(self.upper, loggers["upper"], math.ceil(self.total_timesteps / self.f))
+        if self.run_dir is not None:
+            self._monitor = ResultsWriter(
+                str(self.run_dir / "0.monitor.csv"),
+                header={"t_start": time.time(), "env_id": "sb3_wsis/WSISLower-v0", "algo": self.algo},
+                extra_keys=("r_upper", "day"),
+                override_existing=self.session == 0,
+            )
+        self._t_start = time.time()
+        with (
+            GracefulStop() as stop,
+            TrainingProgress(self.total_timesteps, self.lower.num_timesteps, self.algo, progress_bar) as bar,
+        ):
+            self._progress = bar
+            while self.lower.num_timesteps < self.total_timesteps:
+                if not self._episode(stop):
+                    break
+            self.interrupted = stop.requested
+        self._progress = None
+        if self.checkpoints is not None:
+            self.save_checkpoint()
+        for model in (self.upper, self.lower):
+            model.logger.close()
+        return self
+
+    def _episode(self, stop: GracefulStop) -> bool:
+        """Play one day (or until the budget or a stop); return whether to continue."""
+        env, lower = self.env, self.lower
+        self._pending = None
+        self._upper_reward = self._upper_return = 0.0
+        self._upper_decisions = 0
+        self._last_lower_action = self._idle_action.copy()
+        obs, info = env.reset(seed=self._reset_seed)  # the first upper decision happens in here
+        self._reset_seed = None
+        ep_return, ep_len, t0 = 0.0, 0, time.time()
+        done = False
+        while not done:
+            if stop.requested or lower.num_timesteps >= self.total_timesteps:
+                return False  # the unfinished day is dropped: its last upper transition is open
+            l_obs = self.layout.lower_observation(obs, self._upper_action)
+            lower._last_obs = add_batch_axis(l_obs)  # type: ignore[assignment]
+            action, buffer_action = lower._sample_action(lower.learning_starts, lower.action_noise, 1)
+            # Set before the step: a decision inside it sees this minute's battery action.
+            self._last_lower_action = np.asarray(buffer_action[0], dtype=np.float32)
+            next_obs, reward, terminated, truncated, _ = env.step(action[0])
+            done = terminated or truncated
+            timeout = truncated and not terminated
+            lower.num_timesteps += 1
+            next_l_obs = self.layout.lower_observation(next_obs, self._upper_action)
+            lower.replay_buffer.add(  # type: ignore[union-attr]
+                add_batch_axis(l_obs),  # type: ignore[arg-type]
+                add_batch_axis(next_l_obs),  # type: ignore[arg-type]
+                buffer_action,
+                np.array([reward], dtype=np.float32),
+                np.array([done]),
+                [{"TimeLimit.truncated": timeout}],
+            )
+            lower._update_current_progress_remaining(lower.num_timesteps, lower._total_timesteps)
+            lower._on_step()
+            self.lower_gate.step(episode_done=done)
+            ep_return += float(reward)
+            ep_len += 1
+            if done:
+                # The day's last upper transition: the final observation, bootstrapped through.
+                final = self.layout.upper_observation(next_obs[:3], next_obs, self._last_lower_action)
+                self._close_upper(final, done=True, truncated=timeout)
+            obs = next_obs
+            self._after_step()
+        self._end_episode(ep_return, ep_len, time.time() - t0, info["day"])
+        return True
+
+    def _end_episode(self, ep_return: float, ep_len: int, seconds: float, day: str) -> None:
+        self.episodes += 1
+        for model, ret, length in (
+            (self.lower, ep_return, ep_len),
+            (self.upper, self._upper_return, self._upper_decisions),
+        ):
+            model._episode_num += 1
+            model.ep_info_buffer.append({"r": ret, "l": length, "t": seconds})  # type: ignore[union-attr]
+            if model.action_noise is not None:
+                model.action_noise.reset()
+        if self._monitor is not None:
+            self._monitor.write_row(
+                {
+                    "r": round(ep_return, 6),
+                    "l": ep_len,
+                    "t": round(time.time() - self._t_start, 6),
+                    "r_upper": round(self._upper_return, 6),
+                    "day": day,
+                }
+            )
+        if self.log_interval > 0 and self.episodes % self.log_interval == 0:
+            self.lower.dump_logs()
+            self.upper.dump_logs()
+
+    def _after_step(self) -> None:
+        n = self.lower.num_timesteps
+        if self.eval_freq > 0 and n % self.eval_freq == 0:
+            self.evaluate()
+        if self.checkpoints is not None and self.save_freq > 0 and n % self.save_freq == 0:
+            self.save_checkpoint()
+        if self._progress is not None:
+            self._progress.update(n)
+
+    # -- evaluation, saving ------------------------------------------------------------------------
+    def team(self) -> Team:
+        """The current actors as controllers (deterministic, decentralised)."""
+        return Team(
+            upper=PolicyController(self.upper, "upper", name=f"{self.algo} upper"),
+            lower=PolicyController(self.lower, "lower", name=f"{self.algo} lower"),
+            name=self.algo,
+        )
+
+    def evaluate(self) -> EvaluationResult:
+        """Play the validation days; keep the best model (as SB3's ``EvalCallback``)."""
+        n = self.lower.num_timesteps
+        result = self.evaluator.evaluate(self.team(), n)
+        log = self.lower.logger
+        log.record("eval/mean_reward", result.mean_reward)
+        log.record("eval/mean_ep_length", float(np.mean(result.lengths)))
+        for key in ("FS", "VO", "total_profit"):
+            log.record(f"eval/{key}", float(np.mean(result.metrics[key])))
+        log.record("time/total_timesteps", n, exclude="tensorboard")
+        log.dump(n)
+        if result.is_best and self.run_dir is not None:
+            self.save(self.run_dir / "best_model.zip")
+        if self._progress is not None:
+            self._progress.set_eval(result.mean_reward)
+        return result
+
+    def manifest(self) -> dict[str, Any]:
+        """The saved policy's manifest (layouts, ranges, config, versions)."""
+        s = self.env.scaling
+        n = self.config.n_turbines
+        agents = {
+            "upper": agent_entry(
+                self.upper,
+                "upper",
+                self.layout.upper.to_dict(),
+                list(induction_names(n)),
+                [s.a_low] * n,
+                [s.a_high] * n,
+                None,
+            ),
+            "lower": agent_entry(
+                self.lower, "lower", self.layout.lower.to_dict(), ["P_B"], [s.p_low], [s.p_high], None
+            ),
+        }
+        return build_manifest(
+            "bilevel", self.algo, self.config, agents, num_timesteps=int(self.lower.num_timesteps)
+        )
+
+    def save(self, path: str | Path) -> Path:
+        """Save the two-agent policy (a ``.zip`` bundle or a folder), atomically."""
+        return save_policy(path, {"upper": self.upper, "lower": self.lower}, self.manifest())
+
+    def state(self) -> dict[str, Any]:
+        """The loop's counters and generator states (a checkpoint's ``trainer.json``)."""
+        return {
+            "algo": self.algo,
+            "lower_steps": int(self.lower.num_timesteps),
+            "upper_steps": int(self.upper.num_timesteps),
+            "episodes": self.episodes,
+            "session": self.session,
+            "total_timesteps": self.total_timesteps,
+            "seed": self.seed,
+            "interrupted": self.interrupted,
+            "evaluator": self.evaluator.state_dict(),
+            "rng": rng_state(),
+            "env_rng": self.env.np_random.bit_generator.state,
+            "action_space_rng": {
+                role: m.action_space.np_random.bit_generator.state
+                for role, m in (("upper", self.upper), ("lower", self.lower))
+            },
+        }
+
+    def write_checkpoint(self, folder: Path) -> None:
+        """Write the checkpoint's files into ``folder`` (the loop state last)."""
+        self.save(folder)
+        if self.save_replay_buffer:
+            self.upper.save_replay_buffer(folder / "upper_replay_buffer.pkl")
+            self.lower.save_replay_buffer(folder / "lower_replay_buffer.pkl")
+        atomic_write_json(folder / TRAINER_STATE, self.state())
+
+    def save_checkpoint(self) -> Path:
+        """Write a checkpoint now (see :mod:`sb3_wsis.hierarchical.checkpoints`)."""
+        assert self.checkpoints is not None, "no run_dir: nowhere to write checkpoints"
+        return self.checkpoints.save(int(self.lower.num_timesteps), self.write_checkpoint)

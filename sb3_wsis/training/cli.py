@@ -1,0 +1,63 @@
+"""The ``wsis train`` command's typer signature (registered by :mod:`sb3_wsis.cli`).
+
+Register it with extra arguments allowed, so that rl-zoo's space-separated ``-params a:1 b:2``
+works (click options take one value; the rest arrive as extra arguments)::
+
+    app.command("train", context_settings={"allow_extra_args": True})(train_command)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sb3_wsis.errors import UserError
+
+
+def train_command(
+    ctx: typer.Context,
+    config: Annotated[
+        Path | None, typer.Option("--config", "-c", help="Experiment config (zoo_configs/*.yml).")
+    ] = None,
+    algo: Annotated[
+        str | None, typer.Option("--algo", help="ddpg, ma_ddpg or pama_ddpg (default: from the config).")
+    ] = None,
+    n_timesteps: Annotated[
+        int | None, typer.Option("-n", "--n-timesteps", help="Training budget (default: the config's).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Seed (default 0).")] = None,
+    params: Annotated[
+        list[str] | None,
+        typer.Option("-params", "--hyperparams", help="Overrides key:value ... (e.g. learning_rate:0.001)."),
+    ] = None,
+    log_folder: Annotated[Path, typer.Option("--log-folder", "-f", help="Root of the run folders.")] = Path(
+        "logs"
+    ),
+    resume: Annotated[
+        Path | None,
+        typer.Option("--resume", help="Continue a run folder (or checkpoint) from its last checkpoint."),
+    ] = None,
+    progress: Annotated[
+        bool, typer.Option("--progress/--no-progress", "-P", help="Show the progress bar.")
+    ] = True,
+) -> None:
+    """Train ddpg, ma_ddpg or pama_ddpg from an rl-zoo style config into logs/<algo>/<Env>_<N>/."""
+    from sb3_wsis.training.run import train
+
+    extra = list(ctx.args)
+    bad = [a for a in extra if ":" not in a or a.startswith("-")]
+    if bad:
+        raise UserError(f"train: unexpected arguments {bad} (hyperparameters are key:value after -params)")
+    path = train(
+        config_path=config,
+        algo=algo,
+        n_timesteps=n_timesteps,
+        seed=seed,
+        params=[*(params or []), *extra],
+        log_folder=log_folder,
+        resume=resume,
+        progress=progress,
+    )
+    typer.echo(str(path))

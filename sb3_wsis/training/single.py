@@ -1,0 +1,239 @@
+"""The seed's single-agent DDPG baseline, trained by SB3's own ``learn()`` on ``sb3_wsis/WSIS-v0``.
+
+One agent sets ``[inductions..., P_B]`` every ``f`` minutes (section 4.1, item 2). The model is
+a :class:`~sb3_wsis.policies.PINNDDPG` with ``omega_f = 0``, which is SB3's DDPG update bit for
+bit (``tests/test_pinn_ddpg.py``) and lets the actor have the seed's own learning rate. The
+callback gives it what the bi-level trainer has: evaluation on the validation days through the
+evaluation runner with the best model kept, atomic checkpoints (model, optionally its replay
+buffer, the generator states), a clean stop on Ctrl-C/SIGTERM, and the rich progress bar.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger, configure
+from stable_baselines3.common.monitor import Monitor
+
+from sb3_wsis.common.io import atomic_write_json
+from sb3_wsis.controllers.base import Team
+from sb3_wsis.controllers.learned import PolicyController
+from sb3_wsis.envs.config import WSISConfig
+from sb3_wsis.envs.spaces import JOINT_OBS
+from sb3_wsis.hierarchical.agents import AgentSettings
+from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
+from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
+from sb3_wsis.hierarchical.noise import make_noise
+from sb3_wsis.hierarchical.progress import TrainingProgress
+from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
+from sb3_wsis.hierarchical.signals import GracefulStop
+from sb3_wsis.hierarchical.trainer import _log_formats, rng_state, set_rng_state
+from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+
+
+def joint_manifest(model: PINNDDPG, config: WSISConfig, algo: str = "ddpg") -> dict[str, Any]:
+    """The manifest of a joint-level policy."""
+    names, low, high = joint_action_layout(config)
+    layout = {"local": list(JOINT_OBS), "global": [], "centralised": False}
+    entry = agent_entry(model, "joint", layout, names, low, high, None)
+    return build_manifest("joint", algo, config, {"joint": entry}, num_timesteps=int(model.num_timesteps))
+
+
+class SingleAgentTrainer:
+    """DDPG on the joint environment with evaluation, checkpoints and resume.
+
+    :param config: the resolved system config.
+    :param settings: the agent's hyperparameters.
+    :param seed: the seed.
+    :param run_dir: the run folder (``None``: nothing is written).
+    :param eval_freq: evaluate every this many steps (0: never).
+    :param n_eval_episodes: validation days per evaluation.
+    :param save_freq: checkpoint every this many steps (0: only at the end or on a stop).
+    :param save_replay_buffer: put the replay buffer in checkpoints.
+    :param keep_checkpoints: how many checkpoints to keep (``None``: all).
+    :param log_interval: dump the logs every this many episodes.
+    :param resume_from: a checkpoint folder to continue from.
+    :param algo: the algorithm's name in manifests.
+    :param verbose: 1 adds SB3's stdout log.
+    """
+
+    def __init__(
+        self,
+        config: WSISConfig,
+        settings: AgentSettings,
+        seed: int = 0,
+        run_dir: Path | None = None,
+        eval_freq: int = 0,
+        n_eval_episodes: int = 1,
+        save_freq: int = 0,
+        save_replay_buffer: bool = False,
+        keep_checkpoints: int | None = None,
+        log_interval: int = 1,
+        resume_from: Path | None = None,
+        algo: str = "ddpg",
+        verbose: int = 0,
+    ) -> None:
+        self.config = config
+        self.run_dir = run_dir
+        self.algo = algo
+        self.eval_freq = eval_freq
+        self.save_freq = save_freq
+        self.save_replay_buffer = save_replay_buffer
+        self.log_interval = log_interval
+        self.verbose = verbose
+        self.session = 0
+        self.total_timesteps = 0
+        self.interrupted = False
+        self.evaluator = ValidationEvaluator(
+            config, n_eval_episodes, run_dir / "evaluations.npz" if run_dir else None
+        )
+        self.checkpoints = CheckpointStore(run_dir / "checkpoints", keep_checkpoints) if run_dir else None
+        monitor = str(run_dir / "0.monitor.csv") if run_dir else None
+        # Through gymnasium.make, so the monitor records the environment id.
+        env = Monitor(
+            gym.make("sb3_wsis/WSIS-v0", config=config, days="train"),
+            filename=monitor,
+            override_existing=resume_from is None,
+        )
+        if resume_from is None:
+            noise = make_noise(settings.noise_type, settings.noise_std, config.n_turbines + 1, [seed, 0])
+            self.model = PINNDDPG(
+                settings.policy, env, action_noise=noise, seed=seed, **settings.model_kwargs
+            )
+        else:
+            self._load(Path(resume_from), env)
+
+    def _load(self, checkpoint: Path, env: Monitor) -> None:
+        state = read_trainer_state(checkpoint)
+        model = PINNDDPG.load(checkpoint / "joint.zip", env=env, device="cpu")
+        buffer = checkpoint / "joint_replay_buffer.pkl"
+        if buffer.is_file():
+            model.load_replay_buffer(buffer)
+        # load() re-seeds everything with the original seed: put the generators where they were.
+        set_rng_state(state["rng"])
+        model.action_space.np_random.bit_generator.state = state["action_space_rng"]
+        model.env._reset_seeds()  # type: ignore[union-attr]
+        inner = model.env.envs[0].unwrapped  # type: ignore[union-attr]
+        inner.np_random = np.random.Generator(np.random.PCG64())
+        inner.np_random.bit_generator.state = state["env_rng"]
+        self.model = model
+        self.session = int(state["session"]) + 1
+        self.total_timesteps = int(state["total_timesteps"])
+        self.evaluator.load_state_dict(state["evaluator"])
+
+    def learn(self, total_timesteps: int, progress_bar: bool = False) -> SingleAgentTrainer:
+        """Train with ``learn()`` until the model has ``total_timesteps`` steps in all."""
+        self.total_timesteps = int(total_timesteps)
+        model = self.model
+        if self.run_dir is not None:
+            name = "joint" if self.session == 0 else f"joint_{self.session}"
+            model.set_logger(configure(str(self.run_dir / "logs" / name), _log_formats(self.verbose)))
+        else:
+            model.set_logger(Logger(folder=None, output_formats=[]))
+        remaining = self.total_timesteps - model.num_timesteps
+        if remaining > 0:
+            with (
+                GracefulStop() as stop,
+                TrainingProgress(self.total_timesteps, model.num_timesteps, self.algo, progress_bar) as bar,
+            ):
+                callback = _TrainingCallback(self, stop, bar)
+                model.learn(
+                    remaining,
+                    callback=callback,
+                    log_interval=self.log_interval,
+                    reset_num_timesteps=self.session == 0 and model.num_timesteps == 0,
+                )
+                self.interrupted = stop.requested
+        if self.checkpoints is not None:
+            self.save_checkpoint()
+        model.logger.close()
+        return self
+
+    def team(self) -> Team:
+        """The current actor as a joint controller."""
+        return Team(joint=PolicyController(self.model, "joint", name=self.algo), name=self.algo)
+
+    def evaluate(self) -> float:
+        """Play the validation days; keep the best model."""
+        n = self.model.num_timesteps
+        result = self.evaluator.evaluate(self.team(), n)
+        log = self.model.logger
+        log.record("eval/mean_reward", result.mean_reward)
+        log.record("eval/mean_ep_length", float(np.mean(result.lengths)))
+        for key in ("FS", "VO", "total_profit"):
+            log.record(f"eval/{key}", float(np.mean(result.metrics[key])))
+        log.record("time/total_timesteps", n, exclude="tensorboard")
+        log.dump(n)
+        if result.is_best and self.run_dir is not None:
+            self.save(self.run_dir / "best_model.zip")
+        return result.mean_reward
+
+    def save(self, path: Path) -> Path:
+        """Save the policy: an SB3 zip with the manifest inside (``DDPG.load`` reads it)."""
+        return save_policy(path, {"joint": self.model}, joint_manifest(self.model, self.config, self.algo))
+
+    def state(self) -> dict[str, Any]:
+        """Counters and generator states for a checkpoint."""
+        inner = self.model.env.envs[0].unwrapped  # type: ignore[union-attr]
+        return {
+            "algo": self.algo,
+            "lower_steps": int(self.model.num_timesteps),
+            "episodes": int(self.model._episode_num),
+            "session": self.session,
+            "total_timesteps": self.total_timesteps,
+            "seed": self.model.seed,
+            "interrupted": self.interrupted,
+            "evaluator": self.evaluator.state_dict(),
+            "rng": rng_state(),
+            "env_rng": inner.np_random.bit_generator.state,
+            "action_space_rng": self.model.action_space.np_random.bit_generator.state,
+        }
+
+    def write_checkpoint(self, folder: Path) -> None:
+        """A checkpoint: the policy folder, the replay buffer, the loop state last."""
+        save_policy(folder, {"joint": self.model}, joint_manifest(self.model, self.config, self.algo))
+        if self.save_replay_buffer:
+            self.model.save_replay_buffer(folder / "joint_replay_buffer.pkl")
+        atomic_write_json(folder / TRAINER_STATE, self.state())
+
+    def save_checkpoint(self) -> Path:
+        """Write a checkpoint now."""
+        assert self.checkpoints is not None
+        return self.checkpoints.save(int(self.model.num_timesteps), self.write_checkpoint)
+
+
+class _TrainingCallback(BaseCallback):
+    """Evaluation, checkpoints (after the step's transition is stored), stop and progress."""
+
+    def __init__(self, trainer: SingleAgentTrainer, stop: GracefulStop, progress: TrainingProgress) -> None:
+        super().__init__()
+        self.trainer = trainer
+        self.stop = stop
+        self.progress = progress
+        self._last_rollout_end = 0
+
+    def _on_training_start(self) -> None:
+        self._last_rollout_end = self.num_timesteps
+
+    def _on_step(self) -> bool:
+        n = self.num_timesteps
+        if self.trainer.eval_freq > 0 and n % self.trainer.eval_freq == 0:
+            self.progress.set_eval(self.trainer.evaluate())
+        self.progress.update(n)
+        return not self.stop.requested
+
+    def _on_rollout_end(self) -> None:
+        # SB3 stores the transition after on_step: a checkpoint taken here holds it.
+        n, freq = self.num_timesteps, self.trainer.save_freq
+        if (
+            self.trainer.checkpoints is not None
+            and freq > 0
+            and math.floor(n / freq) > math.floor(self._last_rollout_end / freq)
+        ):
+            self.trainer.save_checkpoint()
+        self._last_rollout_end = n

@@ -1,0 +1,559 @@
+"""Experiment configs in the rl-zoo style, parsed safely.
+
+A config file maps environment ids to hyperparameter entries, with ``default`` as the fallback
+entry (rl-zoo's ``hyperparams/<algo>.yml``). The algorithm fixes the environment id:
+``ddpg`` trains on ``sb3_wsis/WSIS-v0`` (the seed's single-agent baseline), ``ma_ddpg`` and
+``pama_ddpg`` on ``sb3_wsis/WSISLower-v0`` with the learned upper agent inside (the bi-level
+trainer). An entry holds:
+
+- rl-zoo keys: ``n_timesteps``, ``policy``, ``policy_kwargs`` (a YAML mapping, never a string to
+  evaluate), ``learning_rate`` (a number or ``lin_<number>``), ``buffer_size``,
+  ``learning_starts``, ``batch_size``, ``tau``, ``gamma``, ``train_freq``, ``gradient_steps``,
+  ``noise_type`` (``normal`` or ``ornstein-uhlenbeck``), ``noise_std``, ``env_kwargs``
+  (``config``: a preset name or a YAML path relative to the config file; ``config_overrides``:
+  dotted keys), ``eval_freq``, ``n_eval_episodes``, ``save_freq``, ``log_interval``, ``device``;
+- PAMA-DDPG keys: ``actor_learning_rate`` (the seed has 1e-4 for the actor, 1e-2 for the
+  critic), ``omega_u``, ``omega_f`` (Eq. 38), ``save_replay_buffer``, ``keep_checkpoints``,
+  ``algo``, ``torch_threads`` (``torch.set_num_threads`` for the run; 1 is fastest on small
+  shared CPUs, docs/learning.md), and for the two-agent algorithms ``centralised`` and the per-agent sections
+  ``upper:`` / ``lower:`` that override the shared keys for one agent.
+
+Shared keys apply to both agents, except: ``omega_u``/``omega_f`` belong to the battery agent;
+``gamma`` and ``learning_starts`` are per minute, and the upper agent, which decides every ``f``
+minutes, gets ``gamma ** f`` and ``ceil(learning_starts / f)`` unless its section says
+otherwise. Values are read with ``yaml.safe_load`` and checked key by key: an unknown key, a
+wrong type or an out-of-range value raises :class:`~sb3_wsis.errors.ConfigError` naming it.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from stable_baselines3.common.utils import LinearSchedule
+
+from sb3_wsis.envs.base import resolve_config
+from sb3_wsis.envs.config import PRESETS, WSISConfig
+from sb3_wsis.errors import ConfigError
+from sb3_wsis.hierarchical.agents import AgentSettings
+from sb3_wsis.hierarchical.noise import NOISE_TYPES
+from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS
+
+#: Algorithm name to (environment id, kind).
+ALGOS = {
+    "ddpg": ("sb3_wsis/WSIS-v0", "joint"),
+    "ma_ddpg": ("sb3_wsis/WSISLower-v0", "bilevel"),
+    "pama_ddpg": ("sb3_wsis/WSISLower-v0", "bilevel"),
+}
+#: Keys that configure one agent (shared, or in an ``upper:``/``lower:`` section).
+AGENT_KEYS = (
+    "policy",
+    "policy_kwargs",
+    "learning_rate",
+    "actor_learning_rate",
+    "buffer_size",
+    "learning_starts",
+    "batch_size",
+    "tau",
+    "gamma",
+    "train_freq",
+    "gradient_steps",
+    "noise_type",
+    "noise_std",
+    "omega_u",
+    "omega_f",
+)
+#: Keys that configure the run.
+RUN_KEYS = (
+    "algo",
+    "n_timesteps",
+    "env_kwargs",
+    "eval_freq",
+    "n_eval_episodes",
+    "save_freq",
+    "save_replay_buffer",
+    "keep_checkpoints",
+    "log_interval",
+    "centralised",
+    "device",
+    "torch_threads",
+    "upper",
+    "lower",
+)
+#: rl-zoo keys this project does not take, and why.
+UNSUPPORTED = {
+    "normalize": "the environments already normalise observations with documented scales",
+    "n_envs": "the bi-level trainer plays one plant; a second one would change Algorithm 1",
+    "frame_stack": "the observations are Markov with the state of charge",
+    "env_wrapper": "wrappers are not configurable here",
+    "vec_env_wrapper": "wrappers are not configurable here",
+    "callback": "callbacks are not configurable here",
+    "policy_delay": "DDPG updates the actor every step (TD3's delay is not the seed's algorithm)",
+    "target_policy_noise": "DDPG has no target policy smoothing",
+    "target_noise_clip": "DDPG has no target policy smoothing",
+    "replay_buffer_class": "the replay buffer follows the observation space",
+    "use_sde": "DDPG is deterministic",
+}
+_POLICY_KWARGS = (
+    "net_arch",
+    "activation_fn",
+    "n_critics",
+    "optimizer_class",
+    "optimizer_kwargs",
+    "share_features_extractor",
+    "actor_keys",
+    "critic_keys",
+)
+_OPTIMIZERS = ("Adam", "AdamW")
+_MODEL_KEYS = tuple(k for k in AGENT_KEYS if k not in ("policy", "noise_type", "noise_std"))
+
+
+def _unknown(key: str, allowed: Sequence[str], where: str) -> ConfigError:
+    if key in UNSUPPORTED:
+        return ConfigError(f"{where} key '{key}': not supported ({UNSUPPORTED[key]})")
+    close = difflib.get_close_matches(key, list(allowed), n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    return ConfigError(f"{where} key '{key}': unknown{hint}; allowed: {', '.join(allowed)}")
+
+
+def _int(value: Any, key: str, low: int, what: str = "") -> int:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if not isinstance(value, int) or isinstance(value, bool) or value < low:
+        raise ConfigError(f"hyperparameter '{key}': must be an integer >= {low}{what}, got {value!r}")
+    return value
+
+
+def _float(value: Any, key: str, low: float, high: float, closed_low: bool = True) -> float:
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    if ok:
+        value = float(value)
+        ok = math.isfinite(value) and (value >= low if closed_low else value > low) and value <= high
+    if not ok:
+        bracket = "[" if closed_low else "("
+        raise ConfigError(
+            f"hyperparameter '{key}': must be a number in {bracket}{low}, {high}], got {value!r}"
+        )
+    return float(value)
+
+
+def _bool(value: Any, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"hyperparameter '{key}': must be true or false, got {value!r}")
+    return value
+
+
+def _schedule(value: Any, key: str) -> float | LinearSchedule:
+    if isinstance(value, str) and value.startswith("lin_"):
+        try:
+            start = float(value[4:])
+        except ValueError:
+            start = float("nan")
+        if not (math.isfinite(start) and start > 0):
+            raise ConfigError(f"hyperparameter '{key}': 'lin_<rate>' needs a positive rate, got {value!r}")
+        return LinearSchedule(start, 0.0, 1.0)
+    return _float(value, key, 0.0, 10.0, closed_low=False)
+
+
+def _net_arch(value: Any) -> list[int] | dict[str, list[int]]:
+    def layers(v: Any, where: str) -> list[int]:
+        if not isinstance(v, list) or not all(
+            isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in v
+        ):
+            raise ConfigError(f"hyperparameter '{where}': must be a list of positive layer sizes, got {v!r}")
+        return list(v)
+
+    if isinstance(value, Mapping):
+        if set(value) != {"pi", "qf"}:
+            raise ConfigError(
+                f"hyperparameter 'policy_kwargs.net_arch': a mapping needs keys pi and qf, got {value!r}"
+            )
+        return {
+            "pi": layers(value["pi"], "policy_kwargs.net_arch.pi"),
+            "qf": layers(value["qf"], "policy_kwargs.net_arch.qf"),
+        }
+    return layers(value, "policy_kwargs.net_arch")
+
+
+def _activation(value: Any) -> type:
+    if isinstance(value, str):
+        name = value.rsplit(".", 1)[-1]
+        for candidate, cls in ACTIVATIONS.items():
+            if candidate.lower() == name.lower():
+                return cls
+    raise ConfigError(
+        f"hyperparameter 'policy_kwargs.activation_fn': must be one of {sorted(ACTIVATIONS)}, got {value!r}"
+    )
+
+
+def parse_policy_kwargs(value: Any) -> dict[str, Any]:
+    """Check ``policy_kwargs`` (a YAML mapping) and turn names into classes.
+
+    :param value: the mapping from the config.
+    :return: keyword arguments for the SB3 policy.
+    """
+    if isinstance(value, str):
+        raise ConfigError(
+            "hyperparameter 'policy_kwargs': give a YAML mapping, e.g. "
+            "'policy_kwargs: {net_arch: [64, 64], activation_fn: ReLU}'; strings are never evaluated"
+        )
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"hyperparameter 'policy_kwargs': must be a mapping, got {value!r}")
+    import torch as th
+
+    out: dict[str, Any] = {}
+    for key, v in value.items():
+        if key not in _POLICY_KWARGS:
+            raise _unknown(str(key), _POLICY_KWARGS, "policy_kwargs")
+        if key == "net_arch":
+            out[key] = _net_arch(v)
+        elif key == "activation_fn":
+            out[key] = _activation(v)
+        elif key == "n_critics":
+            out[key] = _int(v, "policy_kwargs.n_critics", 1)
+        elif key == "optimizer_class":
+            if v not in _OPTIMIZERS:
+                raise ConfigError(
+                    f"hyperparameter 'policy_kwargs.optimizer_class': must be one of {_OPTIMIZERS}, got {v!r}"
+                )
+            out[key] = getattr(th.optim, v)
+        elif key == "optimizer_kwargs":
+            if not isinstance(v, Mapping) or not all(
+                isinstance(x, bool | int | float | str | type(None)) for x in v.values()
+            ):
+                raise ConfigError(
+                    "hyperparameter 'policy_kwargs.optimizer_kwargs': must be a mapping of plain values, "
+                    f"got {v!r}"
+                )
+            out[key] = dict(v)
+        elif key == "share_features_extractor":
+            out[key] = _bool(v, "policy_kwargs.share_features_extractor")
+        else:
+            if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                raise ConfigError(f"hyperparameter 'policy_kwargs.{key}': must be a list of keys, got {v!r}")
+            out[key] = list(v)
+    return out
+
+
+def _train_freq(value: Any) -> int | tuple[int, str]:
+    if isinstance(value, list | tuple) and len(value) == 2 and value[1] in ("step", "episode"):
+        return (_int(value[0], "train_freq", 1), str(value[1]))
+    if isinstance(value, list | tuple):
+        raise ConfigError(
+            f"hyperparameter 'train_freq': must be an integer or [n, step|episode], got {value!r}"
+        )
+    return _int(value, "train_freq", 1)
+
+
+def parse_agent(entry: Mapping[str, Any], where: str) -> AgentSettings:
+    """An agent's :class:`AgentSettings` from its keys (all optional).
+
+    :param entry: the agent's keys (see :data:`AGENT_KEYS`).
+    :param where: where they come from, for messages.
+    """
+    from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+
+    kwargs: dict[str, Any] = {}
+    for key, v in entry.items():
+        if key not in AGENT_KEYS:
+            raise _unknown(str(key), AGENT_KEYS, where)
+        if key == "policy":
+            if v not in PINNDDPG.policy_aliases:
+                raise ConfigError(
+                    f"hyperparameter 'policy': must be one of {sorted(PINNDDPG.policy_aliases)}, got {v!r}"
+                )
+        elif key == "policy_kwargs":
+            kwargs[key] = parse_policy_kwargs(v)
+        elif key == "learning_rate":
+            kwargs[key] = _schedule(v, key)
+        elif key == "actor_learning_rate":
+            kwargs[key] = None if v is None else _schedule(v, key)
+        elif key in ("buffer_size", "batch_size"):
+            kwargs[key] = _int(v, key, 1)
+        elif key == "learning_starts":
+            kwargs[key] = _int(v, key, 0)
+        elif key == "gradient_steps":
+            kwargs[key] = _int(v, key, -1, " (-1: one per step)")
+        elif key == "train_freq":
+            kwargs[key] = _train_freq(v)
+        elif key in ("tau", "gamma"):
+            kwargs[key] = _float(v, key, 0.0, 1.0, closed_low=False)
+        elif key in ("omega_u", "omega_f"):
+            kwargs[key] = _float(v, key, 0.0, 1e6)
+        elif key == "noise_type":
+            if v is not None and v not in NOISE_TYPES:
+                raise ConfigError(
+                    f"hyperparameter 'noise_type': must be one of {list(NOISE_TYPES)} or null, got {v!r}"
+                )
+        elif key == "noise_std":
+            _float(v, key, 0.0, 10.0)
+    return AgentSettings(
+        policy=entry.get("policy", "MlpPolicy"),
+        model_kwargs=kwargs,
+        noise_type=entry.get("noise_type"),
+        noise_std=float(entry.get("noise_std", 0.0)),
+    )
+
+
+@dataclass
+class Experiment:
+    """A parsed experiment: what ``wsis train`` runs.
+
+    :param algo: ``ddpg``, ``ma_ddpg`` or ``pama_ddpg``.
+    :param env_id: the environment id it trains on.
+    :param entry: the hyperparameters as plain YAML (what ``config.yml`` records).
+    :param agents: settings per role (``joint``, or ``upper`` and ``lower``).
+    :param config: the resolved system config.
+    :param source: the config file.
+    """
+
+    algo: str
+    env_id: str
+    entry: dict[str, Any]
+    agents: dict[str, AgentSettings]
+    config: WSISConfig
+    source: Path | None = None
+    run: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def kind(self) -> str:
+        """``joint`` or ``bilevel``."""
+        return ALGOS[self.algo][1]
+
+    @property
+    def env_name(self) -> str:
+        """The environment id as a file name (rl-zoo: slashes become dashes)."""
+        return self.env_id.replace("/", "-")
+
+    @property
+    def n_timesteps(self) -> int:
+        """Training budget (lower steps for the bi-level algorithms, decisions for ddpg)."""
+        return int(self.run["n_timesteps"])
+
+
+def parse_param(item: str) -> tuple[str, Any]:
+    """A ``key:value`` override; the value is read as YAML (``1e-3``, ``[64, 64]``, ``{a: 1}``)."""
+    key, sep, raw = item.partition(":")
+    if not sep or not key:
+        raise ConfigError(f"-params '{item}': must be key:value, e.g. learning_rate:0.001")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"-params '{item}': the value is not valid YAML ({exc})") from None
+    return key.strip(), value
+
+
+def apply_params(entry: dict[str, Any], params: Sequence[str]) -> dict[str, Any]:
+    """Apply ``-params`` overrides: dotted keys reach into ``upper``, ``lower``, ``policy_kwargs``
+    and ``env_kwargs`` (``env_kwargs.config_overrides.<dotted config key>``).
+
+    :param entry: the config entry (not modified).
+    :param params: ``key:value`` strings.
+    :return: the overridden copy.
+    """
+    out = copy.deepcopy(entry)
+    for item in params:
+        key, value = parse_param(item)
+        node = out
+        head, _, rest = key.partition(".")
+        while rest and head in ("upper", "lower"):
+            node = node.setdefault(head, {})
+            head, _, rest = rest.partition(".")
+        if not rest:
+            node[head] = value
+        elif head == "policy_kwargs":
+            node.setdefault("policy_kwargs", {})[rest] = value
+        elif head == "env_kwargs":
+            sub, _, dotted = rest.partition(".")
+            kwargs = node.setdefault("env_kwargs", {})
+            if sub == "config_overrides" and dotted:
+                kwargs.setdefault("config_overrides", {})[dotted] = value
+            else:
+                kwargs[rest] = value
+        else:
+            raise ConfigError(
+                f"-params '{item}': only upper., lower., policy_kwargs. and env_kwargs. keys may be dotted"
+            )
+    return out
+
+
+def read_entry(path: Path, env_id: str) -> dict[str, Any]:
+    """The entry of ``env_id`` (else ``default``) in a config file."""
+    if not path.is_file():
+        raise ConfigError(f"config file '{path}': not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file '{path}': not valid YAML ({exc})") from None
+    if not isinstance(data, Mapping) or not data:
+        raise ConfigError(f"config file '{path}': must map environment ids (or 'default') to hyperparameters")
+    entry = data.get(env_id, data.get("default"))
+    if entry is None:
+        raise ConfigError(
+            f"config file '{path}': no entry for '{env_id}' and no 'default' (has {list(data)})"
+        )
+    if not isinstance(entry, Mapping):
+        raise ConfigError(f"config file '{path}': the entry of '{env_id}' must be a mapping")
+    return dict(entry)
+
+
+def _algo_of(path: Path, algo: str | None) -> str:
+    """The algorithm: ``--algo``, else the entry's ``algo``, else the file name."""
+    if algo is not None:
+        return algo
+    stem = path.stem.removesuffix("_quick")
+    return stem
+
+
+def _config_source(value: Any, base: Path | None) -> Any:
+    if isinstance(value, str) and value not in PRESETS and base is not None:
+        candidate = (base / value).resolve()
+        if candidate.is_file():
+            return str(candidate)
+    return value
+
+
+def load_experiment(
+    path: str | Path | None,
+    algo: str | None = None,
+    params: Sequence[str] = (),
+    entry: Mapping[str, Any] | None = None,
+) -> Experiment:
+    """Parse an experiment config (see the module docstring).
+
+    :param path: the config file (``None`` with ``entry``).
+    :param algo: the algorithm (default: the entry's ``algo``, else the file name's).
+    :param params: ``-params`` overrides.
+    :param entry: an already-read entry (e.g. a run's ``config.yml`` when resuming).
+    :raise ConfigError: on any unknown key, wrong type or inconsistent value.
+    """
+    source = Path(path) if path is not None else None
+    if entry is None:
+        if source is None:
+            raise ConfigError("train: give --config FILE (or --resume DIR)")
+        # The algorithm decides the environment id, which picks the entry.
+        raw_algo = algo
+        if raw_algo is None:
+            stem_algo = _algo_of(source, None)
+            probe = read_entry(source, ALGOS.get(stem_algo, ("default", ""))[0])
+            raw_algo = probe.get("algo", stem_algo)
+        if raw_algo not in ALGOS:
+            raise ConfigError(f"algo: must be one of {sorted(ALGOS)}, got {raw_algo!r} (give --algo)")
+        entry = read_entry(source, ALGOS[raw_algo][0])
+        algo = raw_algo
+    entry = apply_params(dict(entry), params)
+    file_algo = entry.get("algo")
+    if algo is None:
+        algo = file_algo
+    if algo not in ALGOS:
+        raise ConfigError(f"algo: must be one of {sorted(ALGOS)}, got {algo!r}")
+    if file_algo is not None and file_algo != algo:
+        raise ConfigError(
+            f"--algo {algo}: the config entry is for '{file_algo}'; drop --algo or pick that file"
+        )
+    entry["algo"] = algo
+    for key in entry:
+        if key not in AGENT_KEYS and key not in RUN_KEYS:
+            raise _unknown(str(key), (*RUN_KEYS, *AGENT_KEYS), "config")
+    env_id, kind = ALGOS[algo]
+    run = _parse_run(entry, kind, source.parent if source else None)
+    config = resolve_config(run["config"], run["config_overrides"])
+    agents = _parse_agents(entry, algo, kind, run)
+    return Experiment(algo, env_id, entry, agents, config, source, run)
+
+
+def _parse_run(entry: Mapping[str, Any], kind: str, base: Path | None) -> dict[str, Any]:
+    env_kwargs = entry.get("env_kwargs", {}) or {}
+    if not isinstance(env_kwargs, Mapping):
+        raise ConfigError(f"hyperparameter 'env_kwargs': must be a mapping, got {env_kwargs!r}")
+    for key in env_kwargs:
+        if key not in ("config", "config_overrides"):
+            why = (
+                " (training always plays the training pool; evaluation the validation days)"
+                if key == "days"
+                else ""
+            )
+            raise ConfigError(f"env_kwargs key '{key}': unknown{why}; allowed: config, config_overrides")
+    overrides = env_kwargs.get("config_overrides", {}) or {}
+    if not isinstance(overrides, Mapping):
+        raise ConfigError(
+            f"hyperparameter 'env_kwargs.config_overrides': must be a mapping, got {overrides!r}"
+        )
+    if kind == "joint" and ("upper" in entry or "lower" in entry or "centralised" in entry):
+        raise ConfigError("ddpg is one agent: 'upper', 'lower' and 'centralised' belong to ma_ddpg/pama_ddpg")
+    keep = entry.get("keep_checkpoints")
+    threads = entry.get("torch_threads")
+    return {
+        "torch_threads": None if threads is None else _int(threads, "torch_threads", 1),
+        "n_timesteps": _int(entry.get("n_timesteps", 0), "n_timesteps", 1)
+        if "n_timesteps" in entry
+        else None,
+        "config": _config_source(env_kwargs.get("config"), base),
+        "config_overrides": dict(overrides),
+        "eval_freq": _int(entry.get("eval_freq", 0), "eval_freq", 0),
+        "n_eval_episodes": _int(entry.get("n_eval_episodes", 1), "n_eval_episodes", 1),
+        "save_freq": _int(entry.get("save_freq", 0), "save_freq", 0),
+        "save_replay_buffer": _bool(entry.get("save_replay_buffer", False), "save_replay_buffer"),
+        "keep_checkpoints": None if keep is None else _int(keep, "keep_checkpoints", 1),
+        "log_interval": _int(entry.get("log_interval", 1), "log_interval", 1),
+        "centralised": _bool(entry.get("centralised", True), "centralised"),
+        "device": str(entry.get("device", "cpu")),
+    }
+
+
+def _parse_agents(
+    entry: Mapping[str, Any], algo: str, kind: str, run: Mapping[str, Any]
+) -> dict[str, AgentSettings]:
+    shared = {k: v for k, v in entry.items() if k in AGENT_KEYS}
+    device = {"device": run["device"]}
+    if kind == "joint":
+        agent = parse_agent(shared, "config")
+        if agent.model_kwargs.get("omega_f", 0.0) > 0:
+            raise ConfigError(
+                "ddpg: omega_f must be 0 (the joint agent holds P_B for f minutes; "
+                "the PINN term is the battery agent's)"
+            )
+        if agent.policy != "MlpPolicy":
+            raise ConfigError(
+                "ddpg: policy must be MlpPolicy (one agent has no other agent to centralise), "
+                f"got {agent.policy!r}"
+            )
+        return {"joint": agent.with_kwargs(**device)}
+    sections = {}
+    for role in ("upper", "lower"):
+        section = entry.get(role, {}) or {}
+        if not isinstance(section, Mapping):
+            raise ConfigError(
+                f"hyperparameter '{role}': must be a mapping of that agent's keys, got {section!r}"
+            )
+        sections[role] = dict(section)
+    # Per-minute and battery-only keys do not pass from the shared keys to the upper agent.
+    upper_shared = {
+        k: v for k, v in shared.items() if k not in ("gamma", "learning_starts", "omega_u", "omega_f")
+    }
+    upper = parse_agent({**upper_shared, **sections["upper"]}, "upper")
+    lower = parse_agent({**shared, **sections["lower"]}, "lower")
+    if upper.model_kwargs.get("omega_f", 0.0) > 0:
+        raise ConfigError(
+            "upper.omega_f: the physics term is the battery agent's power-smoothing residual; "
+            "set lower.omega_f"
+        )
+    omega_f = lower.model_kwargs.get("omega_f", 0.0)
+    if algo == "ma_ddpg" and omega_f > 0:
+        raise ConfigError("ma_ddpg has no physics term (omega_f must be 0); PAMA-DDPG is algo pama_ddpg")
+    if algo == "pama_ddpg" and omega_f <= 0:
+        raise ConfigError("pama_ddpg needs omega_f > 0 (the PINN weight, Eq. 38); with 0 it is ma_ddpg")
+    want = "CentralisedCriticPolicy" if run["centralised"] else "MlpPolicy"
+    for role, agent in (("upper", upper), ("lower", lower)):
+        if agent.policy != want:
+            raise ConfigError(
+                f"{role}.policy: with centralised={str(run['centralised']).lower()} the policy must be "
+                f"{want}, got {agent.policy!r}"
+            )
+    return {"upper": upper.with_kwargs(**device), "lower": lower.with_kwargs(**device)}

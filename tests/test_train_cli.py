@@ -1,0 +1,213 @@
+"""End to end: ``wsis train`` for each algorithm, the rl-zoo run folder, resume, stop, and configs."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sb3_wsis.envs.days import DaySource
+from sb3_wsis.errors import ConfigError
+from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.hierarchical import CheckpointStore, load, load_policy
+from sb3_wsis.training import load_experiment, train
+
+REPO = Path(__file__).resolve().parents[1]
+ZOO = REPO / "zoo_configs"
+ENV_NAMES = {
+    "ddpg": "sb3_wsis-WSIS-v0",
+    "ma_ddpg": "sb3_wsis-WSISLower-v0",
+    "pama_ddpg": "sb3_wsis-WSISLower-v0",
+}
+# Budgets: two 2-hour episodes (ddpg steps are 5 minutes), one evaluation and one checkpoint midway.
+BUDGET = {"ddpg": 48, "ma_ddpg": 240, "pama_ddpg": 240}
+
+
+def cli_main(argv: list[str]) -> int:
+    from sb3_wsis.cli import main
+
+    return main(argv)
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "ma_ddpg", "pama_ddpg"])
+def test_each_algorithm_trains_saves_loads_and_evaluates(algo: str, tmp_path: Path) -> None:
+    n = BUDGET[algo]
+    params = [f"eval_freq:{n // 2}", f"save_freq:{n // 2}", "learning_starts:24"]
+    argv = ["train", "--config", str(ZOO / f"{algo}_quick.yml"), "-n", str(n), "-params", *params]
+    assert cli_main([*argv, "--log-folder", str(tmp_path), "--no-progress"]) == 0
+    run = tmp_path / algo / f"{ENV_NAMES[algo]}_1"
+    env = ENV_NAMES[algo]
+    assert run == tmp_path / algo / f"{env}_1"
+    for name in (
+        f"{env}.zip",
+        "best_model.zip",
+        "evaluations.npz",
+        "0.monitor.csv",
+        "checkpoints/latest.json",
+    ):
+        assert (run / name).is_file(), name
+    for name in ("config.yml", "args.yml", "command.txt", "wsis_config.yml"):
+        assert (run / env / name).is_file(), name
+    assert list((run / "logs").glob("*/progress.csv"))
+    assert np.load(run / "evaluations.npz")["timesteps"].tolist() == [n // 2, n]
+    # config.yml holds the hyperparameters as run: it parses back to the same experiment.
+    saved = yaml.safe_load((run / env / "config.yml").read_text())
+    (entry,) = saved.values()
+    assert entry["learning_starts"] == 24 and entry["algo"] == algo
+    assert load_experiment(None, entry=entry).algo == algo
+    # The run folder loads as a policy and plays through the evaluation runner.
+    team = load_policy(run)
+    assert (team.joint is not None) == (algo == "ddpg")
+    cfg = team.extra["config"]
+    metrics = play_day(cfg, DaySource(cfg, "test").get("low"), team).metrics
+    assert metrics["minutes"] == 120 and np.isfinite(metrics["objective"])
+    assert load(run).manifest["algo"] == algo
+    # ... and through `wsis eval`, as the baselines are.
+    out = ["--out", str(tmp_path / "eval")]
+    assert cli_main(["eval", "--policy", str(run), "--days", "low", "--baselines", "none", *out]) == 0
+
+
+def test_resume_continues_the_run(tmp_path: Path) -> None:
+    params = ["save_freq:120", "eval_freq:0", "learning_starts:24"]
+    run = train(
+        ZOO / "ma_ddpg_quick.yml", n_timesteps=180, params=params, log_folder=tmp_path, progress=False
+    )
+    assert CheckpointStore(run / "checkpoints").latest().name == "step_180"
+    again = train(resume=run, n_timesteps=300, progress=False)
+    assert again == run
+    latest = CheckpointStore(run / "checkpoints").latest()
+    state = json.loads((latest / "trainer.json").read_text())
+    assert (latest.name, state["session"], state["lower_steps"]) == ("step_300", 1, 300)
+    policy = load(latest)
+    assert policy.agents["lower"].replay_buffer is not None
+    assert load(run).manifest["num_timesteps"] == 300
+    commands = (run / "sb3_wsis-WSISLower-v0" / "command.txt").read_text().splitlines()
+    assert len(commands) == 2 and "--resume" in commands[1]
+
+
+SIGTERM_SCRIPT = """
+from sb3_wsis.training import train
+train({config!r}, n_timesteps=100000, params=["save_freq:60", "eval_freq:0", "learning_starts:24"],
+      log_folder={log!r}, progress=False)
+print("RETURNED", flush=True)
+"""
+
+
+def test_sigterm_stops_with_a_final_checkpoint(tmp_path: Path) -> None:
+    script = SIGTERM_SCRIPT.format(config=str(ZOO / "pama_ddpg_quick.yml"), log=str(tmp_path))
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, env=env)
+    store = CheckpointStore(tmp_path / "pama_ddpg" / "sb3_wsis-WSISLower-v0_1" / "checkpoints")
+    try:
+        deadline = time.monotonic() + 120
+        while store.latest() is None and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.1)
+        assert store.latest() is not None, "no checkpoint was written"
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0 and "RETURNED" in out
+    state = json.loads((store.latest() / "trainer.json").read_text())
+    assert state["interrupted"] is True and state["lower_steps"] >= 60
+
+
+def test_config_errors_are_one_clear_message(tmp_path: Path) -> None:
+    def bad(text: str, match: str, **kwargs: object) -> None:
+        path = tmp_path / "bad.yml"
+        path.write_text(text)
+        with pytest.raises(ConfigError, match=match):
+            load_experiment(path, **kwargs)
+
+    bad("default: {algo: ddpg, learning_rat: 0.01}", "did you mean 'learning_rate'")
+    bad("default: {algo: ddpg, policy_kwargs: 'dict(net_arch=[64])'}", "never evaluated")
+    bad("default: {algo: ddpg, normalize: true}", "not supported")
+    bad("default: {algo: pama_ddpg, policy: CentralisedCriticPolicy}", "omega_f > 0")
+    bad("default: {algo: ma_ddpg, policy: CentralisedCriticPolicy, lower: {omega_f: 1}}", "no physics term")
+    bad("default: {algo: ddpg, env_kwargs: {days: test}}", "training always plays the training pool")
+    bad("default: {algo: ddpg, batch_size: -3}", "batch_size")
+    bad("default: {algo: ddpg, env_kwargs: {config_overrides: {battery.nope: 1}}}", "battery.nope")
+    bad("default: {algo: nope}", "algo")
+    bad("default: {algo: ddpg}", "config entry is for 'ddpg'", algo="ma_ddpg")
+    bad("[1, 2]", "must map environment ids")
+    with pytest.raises(ConfigError, match="key:value"):
+        load_experiment(ZOO / "ddpg_quick.yml", params=["learning_rate=0.1"])
+
+
+def test_params_reach_nested_keys() -> None:
+    params = [
+        "lower.omega_f:0.3",
+        "upper.noise_std:0.2",
+        "policy_kwargs.net_arch:[8, 8]",
+        "env_kwargs.config_overrides.episode.minutes:60",
+        "learning_rate:lin_0.001",
+    ]
+    exp = load_experiment(ZOO / "pama_ddpg_quick.yml", params=params)
+    assert exp.agents["lower"].model_kwargs["omega_f"] == 0.3
+    assert exp.agents["upper"].noise_std == 0.2
+    assert exp.agents["upper"].model_kwargs["policy_kwargs"]["net_arch"] == [8, 8]
+    assert exp.config.episode.minutes == 60
+    assert exp.agents["lower"].model_kwargs["learning_rate"](0.5) == pytest.approx(0.0005)
+    # Per-minute keys do not pass to the upper agent (the trainer derives them with f).
+    assert "learning_starts" not in exp.agents["upper"].model_kwargs
+    assert "gamma" not in exp.agents["upper"].model_kwargs
+
+
+def test_the_seed_configs_parse() -> None:
+    for algo in ("ddpg", "ma_ddpg", "pama_ddpg"):
+        exp = load_experiment(ZOO / f"{algo}.yml")
+        for agent in exp.agents.values():
+            kwargs = agent.model_kwargs
+            assert kwargs["policy_kwargs"]["net_arch"] == [400, 300, 400]
+            assert (kwargs["batch_size"], kwargs["learning_rate"], kwargs["actor_learning_rate"]) == (
+                32,
+                0.01,
+                1e-4,
+            )
+            assert kwargs["tau"] == 0.001
+
+
+def test_the_command_line(tmp_path: Path) -> None:
+    code = cli_main(
+        [
+            "train",
+            "--config",
+            str(ZOO / "pama_ddpg_quick.yml"),
+            "--algo",
+            "pama_ddpg",
+            "-n",
+            "120",
+            "--seed",
+            "1",
+            "-params",
+            "eval_freq:0",
+            "save_freq:60",
+            "--log-folder",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    run = tmp_path / "pama_ddpg" / "sb3_wsis-WSISLower-v0_1"
+    args = yaml.safe_load((run / "sb3_wsis-WSISLower-v0" / "args.yml").read_text())
+    assert args["seed"] == 1 and args["params"] == ["eval_freq:0", "save_freq:60"]
+    assert cli_main(["train", "--resume", str(run), "-n", "180", "--no-progress"]) == 0
+    assert load(run).manifest["num_timesteps"] == 180
+    out = ["--out", str(tmp_path / "eval"), "--weights-only"]
+    assert cli_main(["eval", "--policy", str(run), "--days", "low", "--baselines", "none", *out]) == 0
+    bad = tmp_path / "bad.yml"
+    bad.write_text("default: {algo: ddpg, bogus: 1}")
+    assert cli_main(["train", "--config", str(bad), "--log-folder", str(tmp_path)]) == 2
+    assert (
+        cli_main(["train", "--config", str(ZOO / "ddpg_quick.yml"), "--log-folder", str(tmp_path), "oops"])
+        == 2
+    )
