@@ -27,6 +27,7 @@ default: &default
     config: realistic
     config_overrides:
       reward.scale: 0.01        # dollars / 100: Q stays O(1-10) for the critic's lr of 0.01
+      reward.lower_revenue: battery   # drop the farm's exogenous revenue from the battery reward (docs/learning.md)
   eval_freq: 14400              # every 10 training days
   n_eval_episodes: 6
   save_freq: 28800

@@ -27,6 +27,7 @@ default: &default
     config: realistic
     config_overrides:
       reward.scale: 0.01        # dollars / 100: Q stays O(1-10) for the critic's lr of 0.01
+      reward.lower_revenue: battery   # drop the farm's exogenous revenue from the battery reward (docs/learning.md)
   lower:
     omega_u: 1.0                # weight of -Q (Eq. 38); the seed gives no values
     omega_f: 0.1                # weight of the power-smoothing residual, docs/learning.md

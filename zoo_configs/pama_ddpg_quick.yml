@@ -22,6 +22,7 @@ default: &default
     config: realistic
     config_overrides:
       reward.scale: 0.01
+      reward.lower_revenue: battery   # drop the farm's exogenous revenue from the battery reward (docs/learning.md)
       episode.minutes: 120
   lower:
     omega_u: 1.0
