@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml scripts/install_torch.sh
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/wsis demo
+	$(BIN)/wsis reproduce --quick --out runs/reproduce-quick
 
 test: $(STAMP)
 	$(BIN)/ruff check sb3_wsis tests benchmarks scripts

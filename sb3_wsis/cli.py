@@ -179,6 +179,25 @@ def plot(
         typer.echo(str(path))
 
 
+@app.command("reproduce")
+def reproduce_command(
+    quick: Annotated[
+        bool, typer.Option("--quick", help="Small budgets and seeds: minutes, not hours.")
+    ] = False,
+    out: Annotated[Path | None, typer.Option("--out", help="Output folder (rerun it to resume).")] = None,
+    seeds: Annotated[int | None, typer.Option("--seeds", help="Seeds per learned method.")] = None,
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", "-j", help="Runs in parallel (default: cores).")
+    ] = None,
+) -> None:
+    """Reproduce the seed's section 4: comparison, completeness, PINN curves, robustness, figures."""
+    from sb3_wsis.reproduce.command import reproduce, settings_for
+
+    settings = settings_for(quick, seeds)
+    folder = out or Path("runs") / f"reproduce-{settings.name}"
+    reproduce(folder, settings, workers=jobs, console=console)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``wsis``: run the app, turn user errors into one message and status 2.
 

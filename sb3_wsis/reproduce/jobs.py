@@ -39,7 +39,8 @@ class Job:
     :param func: ``module:function`` called as ``function(out_dir, **kwargs) -> dict``.
     :param kwargs: JSON-serialisable arguments.
     :param deps: keys of the jobs whose results this one needs; their results are passed as
-        ``deps={key: result}``.
+        ``deps={key: result}``, each with ``_dir``, the dependency's folder (jobs store paths
+        relative to their own folder, so a reproduction can be moved).
     """
 
     key: str
@@ -168,7 +169,7 @@ def run_jobs(
                     finish(key, Outcome("skipped", error=f"dependency failed: {', '.join(failed)}"))
                     continue
                 if all(s is not None for s in states) and len(running) < max(workers, 1):
-                    deps = {d: outcomes[d].result for d in job.deps}
+                    deps = {d: {**(outcomes[d].result or {}), "_dir": str(root / d)} for d in job.deps}
                     running[pool.submit(_execute, str(root), job, deps, threads)] = key
             if not running:
                 if pending:  # only unreachable jobs are left (a cycle)

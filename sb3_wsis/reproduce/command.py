@@ -1,0 +1,87 @@
+"""``wsis reproduce``: run (or resume) every piece of the seed's section 4, then report."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from sb3_wsis.errors import UserError
+from sb3_wsis.reproduce.jobs import Outcome, run_jobs
+from sb3_wsis.reproduce.plan import build_jobs
+from sb3_wsis.reproduce.report import write_report
+from sb3_wsis.reproduce.settings import FULL, QUICK, Settings
+
+
+def reproduce(
+    out: Path,
+    settings: Settings,
+    workers: int | None = None,
+    console: Console | None = None,
+    argv: list[str] | None = None,
+) -> Path:
+    """Run the reproduction's jobs (finished ones are kept), then write the report.
+
+    :param out: the reproduction's folder; rerunning with the same folder resumes.
+    :param settings: its size (:data:`QUICK`, :data:`FULL` or custom).
+    :param workers: processes at a time (default: the machine's cores).
+    :param console: where progress goes.
+    :param argv: the command line to record.
+    :return: the path of ``report.md``.
+    """
+    console = console or Console()
+    workers = workers if workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise UserError(f"--jobs: must be >= 1, got {workers}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = build_jobs(settings)
+    counts = {"done": 0, "cached": 0, "failed": 0, "skipped": 0}
+    t0 = time.perf_counter()
+    progress = Progress(
+        TextColumn("[bold]reproduce[/] {task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+    )
+    with progress:
+        task = progress.add_task("starting", total=len(jobs))
+
+        def on_event(key: str, outcome: Outcome) -> None:
+            counts[outcome.status] += 1
+            if outcome.status == "failed":
+                progress.console.print(
+                    f"[red]failed[/] {key}: {outcome.error} (log: {out / key / 'log.txt'})"
+                )
+            elif outcome.status == "skipped":
+                progress.console.print(f"[yellow]skipped[/] {key}: {outcome.error}")
+            summary = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+            progress.update(task, advance=1, description=f"{key} ({summary})")
+
+        outcomes = run_jobs(jobs, out, workers=workers, on_event=on_event)
+    wall = time.perf_counter() - t0
+    meta = {
+        "command": " ".join(argv if argv is not None else ["wsis", *sys.argv[1:]]),
+        "wall": f"{wall / 60:.1f} min",
+        "workers": workers,
+        "jobs": counts,
+    }
+    report = write_report(settings, outcomes, out, meta)
+    console.print(
+        f"report: {report}  ({counts['done']} run, {counts['cached']} cached, {counts['failed']} failed)"
+    )
+    if counts["failed"] or counts["skipped"]:
+        console.print(
+            "[red]some pieces failed[/]: their folders hold log.txt and error.json; rerun to retry them"
+        )
+    return report
+
+
+def settings_for(quick: bool, seeds: int | None) -> Settings:
+    """The settings of ``--quick`` / full with an optional ``--seeds``."""
+    return (QUICK if quick else FULL).with_seeds(seeds)

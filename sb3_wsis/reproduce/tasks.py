@@ -1,0 +1,140 @@
+"""The job functions of a reproduction: each runs in its own process and folder.
+
+Signature ``task(out_dir, **kwargs) -> dict`` (JSON), see :mod:`sb3_wsis.reproduce.jobs`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_wsis.envs.config import WSISConfig, load_config
+
+
+def test_config(preset: str, overrides: Mapping[str, Any] | None, minutes: int) -> WSISConfig:
+    """The config a test plays: the preset, the experiment's overrides, whole test episodes."""
+    return load_config(preset, {**dict(overrides or {}), "episode.minutes": minutes})
+
+
+def _evaluate_and_write(
+    out_dir: Path, name: str, cfg: WSISConfig, days: str, make_team: Any
+) -> dict[str, Any]:
+    from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.evaluation.evaluate import evaluate, write_run
+
+    source = DaySource(cfg, days)
+    ev = evaluate(cfg, [source.get(n) for n in source.names], make_team, name=name)
+    write_run(out_dir / "run", ev, argv=["wsis", "reproduce"])
+    return {"run": "run", "days": ev.per_day, "mean": ev.mean}
+
+
+def eval_baseline(
+    out_dir: Path, name: str, preset: str, days: str, minutes: int, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Play a registry baseline on the test days and write its run folder."""
+    from sb3_wsis.controllers.registry import make_team
+
+    cfg = test_config(preset, overrides, minutes)
+    return _evaluate_and_write(out_dir, name, cfg, days, lambda: make_team(name, cfg))
+
+
+def train_agent(
+    out_dir: Path,
+    algo: str,
+    config_path: str,
+    seed: int,
+    minutes: int,
+    f: int,
+    params: Sequence[str] = (),
+) -> dict[str, Any]:
+    """Train one learned method with one seed into ``out_dir`` (the rl-zoo layout)."""
+    from sb3_wsis.training.run import train
+
+    steps = minutes // f if algo == "ddpg" else minutes  # ddpg counts f-minute decisions
+    run = train(
+        config_path=config_path,
+        algo=algo,
+        n_timesteps=max(steps, 1),
+        seed=seed,
+        params=list(params),
+        log_folder=out_dir,
+        progress=False,
+    )
+    checkpoints = sorted((run / "checkpoints").glob("step_*"), key=lambda p: int(p.name.split("_")[-1]))
+    return {
+        "run": str(run.relative_to(out_dir)),
+        "checkpoints": [str(p.relative_to(out_dir)) for p in checkpoints],
+    }
+
+
+def _trained(deps: Mapping[str, Any] | None) -> tuple[Path, dict[str, Any]]:
+    """The folder and result of the single training a job depends on."""
+    (trained,) = (deps or {}).values()
+    return Path(trained["_dir"]), trained
+
+
+def _best_policy(run: Path) -> Path:
+    """The model kept by the validation evaluation (as rl-zoo's EvalCallback), else the final one."""
+    best = run / "best_model.zip"
+    return best if best.is_file() else run
+
+
+def eval_policy(
+    out_dir: Path,
+    name: str,
+    preset: str,
+    days: str,
+    minutes: int,
+    overrides: Mapping[str, Any] | None = None,
+    deps: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Play the trained policy of the single dependency on the test days."""
+    from sb3_wsis.hierarchical.saved_policy import load_policy
+
+    folder, trained = _trained(deps)
+    policy = _best_policy(folder / trained["run"])
+    cfg = test_config(preset, overrides, minutes)
+    team = load_policy(policy, config=cfg)
+    team.name = name
+    result = _evaluate_and_write(out_dir, name, cfg, days, lambda: team)
+    result["policy"] = str(policy)
+    return result
+
+
+def sequence_day(config: WSISConfig, speeds: Sequence[float]) -> Any:
+    """The seed's fixed wind sequence as a day, blowing along the row (its fixed direction)."""
+    from sb3_wsis.data.days import WindDay
+
+    n = len(speeds)
+    return WindDay(
+        name="seed-sequence",
+        date=None,
+        speed=np.asarray(speeds, dtype=np.float64),
+        direction=np.full(n, config.farm.orientation),
+        price=None,
+        source=f"the seed's fixed sequence {list(speeds)} m/s (section 4.4)",
+    )
+
+
+def pinn_curve(
+    out_dir: Path, preset: str, speeds: Sequence[float], deps: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Play every checkpoint of the dependency's run on the fixed sequence (Fig. 7's test).
+
+    :return: per checkpoint: training step, reward (the objective, $), total profit ($), FS (MW).
+    """
+    from sb3_wsis.evaluation.runner import play_day
+    from sb3_wsis.hierarchical.saved_policy import load_policy
+
+    folder, trained = _trained(deps)
+    cfg = load_config(preset, {"episode.minutes": len(speeds)})
+    day = sequence_day(cfg, speeds)
+    points = []
+    for path in trained["checkpoints"]:
+        step = int(Path(path).name.split("_")[-1])
+        m = play_day(cfg, day, load_policy(folder / path, config=cfg)).metrics
+        points.append({"step": step, "reward": m["objective"], "profit": m["total_profit"], "FS": m["FS"]})
+    return {"points": points}

@@ -1,0 +1,111 @@
+"""``wsis reproduce`` end to end at a smoke size: every table and figure, caching, failures."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import pytest
+
+from sb3_wsis.cli import main
+from sb3_wsis.reproduce.command import reproduce, settings_for
+from sb3_wsis.reproduce.plan import build_jobs
+from sb3_wsis.reproduce.report import convergence
+from sb3_wsis.reproduce.settings import FULL, QUICK, Settings
+
+SMOKE = Settings(
+    name="smoke",
+    seeds=1,
+    robustness_seeds=1,
+    minutes=240,
+    config_suffix="_quick",
+    curve_points=2,
+    test_days="low,high",
+    test_minutes=60,
+    extra_params=("eval_freq:0",),
+)
+FIGURES = (
+    "fig4_wind.png",
+    "fig5_comparison.png",
+    "fig6_completeness.png",
+    "fig7_pinn.png",
+    "fig8_battery_low.png",
+    "fig8_battery_high.png",
+)
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("reproduce")
+    reproduce(out, SMOKE, workers=2)
+    return out
+
+
+def test_every_table_and_figure(smoke_run: Path) -> None:
+    report = (smoke_run / "report.md").read_text()
+    for heading in (
+        "## 1. Comparison",
+        "## 2. Model completeness",
+        "## 3. PINN efficiency",
+        "## 4. Robustness",
+    ):
+        assert heading in report
+    for method in ("no-battery", "ramp-limiter", "mpc", "oracle", "ddpg", "ma_ddpg", "pama_ddpg"):
+        assert f"| {method} |" in report
+    results = json.loads((smoke_run / "results.json").read_text())
+    assert not results["failures"]
+    assert len(results["robustness_beta1"]) == 5 and len(results["robustness_eta"]) == 3
+    for name in FIGURES:
+        image = mpimg.imread(smoke_run / "figures" / name)
+        assert image.ndim == 3 and image.shape[0] > 200 and image.shape[1] > 200
+    assert "Failed pieces" not in report
+
+
+def test_a_finished_piece_is_not_recomputed(smoke_run: Path) -> None:
+    stamps = {p: p.stat().st_mtime_ns for p in smoke_run.glob("*/**/result.json")}
+    assert len(stamps) == len(build_jobs(SMOKE))
+    reproduce(smoke_run, SMOKE, workers=1)
+    assert {p: p.stat().st_mtime_ns for p in smoke_run.glob("*/**/result.json")} == stamps
+
+
+def test_a_failure_is_reported_with_its_log_and_others_survive(smoke_run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "copy"
+    shutil.copytree(smoke_run, out)
+    # Break one trained policy: its test must fail, everything else stays cached.
+    trained = out / "train" / "comparison" / "ddpg" / "seed0"
+    for model in trained.rglob("*.zip"):
+        model.write_bytes(b"not a zip")
+    (out / "test" / "comparison" / "ddpg" / "seed0" / "result.json").unlink()
+    reproduce(out, SMOKE, workers=1)
+    results = json.loads((out / "results.json").read_text())
+    assert list(results["failures"]) == ["test/comparison/ddpg/seed0"]
+    assert (out / "test" / "comparison" / "ddpg" / "seed0" / "log.txt").read_text()
+    assert json.loads((out / "test" / "comparison" / "ddpg" / "seed0" / "error.json").read_text())[
+        "traceback"
+    ]
+    report = (out / "report.md").read_text()
+    assert "## Failed pieces" in report and "test/comparison/ddpg/seed0" in report
+    assert "| pama_ddpg | 1 |" in report  # the others are still reported
+
+
+def test_settings_and_cli_mistakes(capsys: pytest.CaptureFixture[str]) -> None:
+    assert settings_for(True, None) == QUICK
+    assert settings_for(False, 7).seeds == 7 and FULL.seeds == 5
+    assert main(["reproduce", "--quick", "--seeds", "0"]) == 2
+    assert "--seeds: must be >= 1" in capsys.readouterr().err
+    assert main(["reproduce", "--quick", "--jobs", "0", "--out", "/tmp/never-used"]) == 2
+    assert "--jobs: must be >= 1" in capsys.readouterr().err
+
+
+def test_convergence_rule() -> None:
+    points = [
+        {"step": s, "reward": r}
+        for s, r in [(0, 0.0), (10, 5.0), (20, 9.6), (30, 10.0), (40, 10.0), (50, 10.0)]
+    ]
+    assert convergence(points) == (20, 9.6)
+    falling = [
+        {"step": s, "reward": -r} for s, r in [(0, 0.0), (10, 9.0), (20, 10.0), (30, 10.0), (40, 10.0)]
+    ]
+    assert convergence(falling) == (20, -10.0)
