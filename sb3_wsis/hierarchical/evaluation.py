@@ -126,3 +126,13 @@ class ValidationEvaluator:
         best = state.get("best_mean_reward")
         self.best_mean_reward = -np.inf if best is None else float(best)
         self.history = [EvaluationResult(**h) for h in state.get("history", [])]
+
+
+def log_evaluation(logger: Any, result: EvaluationResult) -> None:
+    """Record an evaluation in an SB3 logger under ``eval/`` (as ``EvalCallback`` names them)."""
+    logger.record("eval/mean_reward", result.mean_reward)
+    logger.record("eval/mean_ep_length", float(np.mean(result.lengths)))
+    for key in ("FS", "VO", "total_profit"):
+        logger.record(f"eval/{key}", float(np.mean(result.metrics[key])))
+    logger.record("time/total_timesteps", result.timesteps, exclude="tensorboard")
+    logger.dump(result.timesteps)

@@ -51,7 +51,7 @@ from sb3_wsis.envs.config import DT_HOURS
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, UpdateGate, build_agent, start_session
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
-from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator
+from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator, log_evaluation
 from sb3_wsis.hierarchical.observations import BilevelLayout, add_batch_axis, induction_names
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
@@ -466,13 +466,7 @@ class BilevelTrainer:
         """Play the validation days; keep the best model (as SB3's ``EvalCallback``)."""
         n = self.lower.num_timesteps
         result = self.evaluator.evaluate(self.team(), n)
-        log = self.lower.logger
-        log.record("eval/mean_reward", result.mean_reward)
-        log.record("eval/mean_ep_length", float(np.mean(result.lengths)))
-        for key in ("FS", "VO", "total_profit"):
-            log.record(f"eval/{key}", float(np.mean(result.metrics[key])))
-        log.record("time/total_timesteps", n, exclude="tensorboard")
-        log.dump(n)
+        log_evaluation(self.lower.logger, result)
         if result.is_best and self.run_dir is not None:
             self.save(self.run_dir / "best_model.zip")
         if self._progress is not None:

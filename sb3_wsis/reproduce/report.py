@@ -37,6 +37,8 @@ SEED_TABLE2 = {
 }
 SEED_TABLE3 = {0.95: (932.67, 15.27, 18), 0.98: (933.01, 15.39, 18), 1.00: (936.45, 16.36, 19)}
 METRICS = ("total_profit", "FS", "VO")
+#: The values of the robustness parameters that the comparison's runs already have.
+ROBUSTNESS_DEFAULTS = {"beta1": 5.0, "eta": 0.98}
 LABELS = {"total_profit": "profit ($/day)", "FS": "FS (MW/day)", "VO": "VO (min/day)"}
 
 
@@ -341,11 +343,29 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
+def robustness_table(
+    c: Collected, param: str, values: Sequence[float], seed_table: Mapping[float, tuple[float, ...]]
+) -> str:
+    """Table 2 or 3 with the seed's numbers beside ours."""
+    rows = robustness_rows(c, param, values, ROBUSTNESS_DEFAULTS[param])
+    return _table(
+        [param, "seeds", *[LABELS[k] for k in METRICS], "seed (profit, FS, VO)"],
+        [
+            [
+                f"{r[param]:g}",
+                str(r["seeds"]),
+                *[fmt(r[k], ".4g") for k in METRICS],
+                ", ".join(f"{v:g}" for v in seed_table[r[param]]),
+            ]
+            for r in rows
+        ],
+    )
+
+
 def markdown(
     settings: Settings, c: Collected, figure_paths: Sequence[Path], out: Path, meta: Mapping[str, Any]
 ) -> str:
     """The report's text."""
-    default = {"beta1": 5.0, "eta": 0.98}
     comp = comparison_rows(c)
     parts = [
         f"# Reproduction ({settings.name})",
@@ -435,31 +455,9 @@ def markdown(
         "",
         "## 4. Robustness (section 4.6, Tables 2 and 3)",
         "",
-        _table(
-            ["beta1", "seeds", *[LABELS[k] for k in METRICS], "seed (profit, FS, VO)"],
-            [
-                [
-                    f"{r['beta1']:g}",
-                    str(r["seeds"]),
-                    *[fmt(r[k], ".4g") for k in METRICS],
-                    ", ".join(f"{v:g}" for v in SEED_TABLE2[r["beta1"]]),
-                ]
-                for r in robustness_rows(c, "beta1", BETA1_VALUES, default["beta1"])
-            ],
-        ),
+        robustness_table(c, "beta1", BETA1_VALUES, SEED_TABLE2),
         "",
-        _table(
-            ["eta", "seeds", *[LABELS[k] for k in METRICS], "seed (profit, FS, VO)"],
-            [
-                [
-                    f"{r['eta']:g}",
-                    str(r["seeds"]),
-                    *[fmt(r[k], ".4g") for k in METRICS],
-                    ", ".join(f"{v:g}" for v in SEED_TABLE3[r["eta"]]),
-                ]
-                for r in robustness_rows(c, "eta", ETA_VALUES, default["eta"])
-            ],
-        ),
+        robustness_table(c, "eta", ETA_VALUES, SEED_TABLE3),
         "",
         "## Figures",
         "",
@@ -493,7 +491,6 @@ def write_report(
     """Write ``report.md``, ``results.json`` and the figures; return the report's path."""
     c = collect(settings, outcomes, out)
     paths = figures(settings, c, out / "figures")
-    default = {"beta1": 5.0, "eta": 0.98}
     results = {
         "settings": settings.__dict__,
         "meta": dict(meta),
@@ -501,8 +498,8 @@ def write_report(
         "completeness": completeness_rows(c),
         "pinn": pinn_rows(c),
         "curves": c.curves,
-        "robustness_beta1": robustness_rows(c, "beta1", BETA1_VALUES, default["beta1"]),
-        "robustness_eta": robustness_rows(c, "eta", ETA_VALUES, default["eta"]),
+        "robustness_beta1": robustness_rows(c, "beta1", BETA1_VALUES, ROBUSTNESS_DEFAULTS["beta1"]),
+        "robustness_eta": robustness_rows(c, "eta", ETA_VALUES, ROBUSTNESS_DEFAULTS["eta"]),
         "failures": c.failures,
         "figures": [str(p) for p in paths],
     }

@@ -27,7 +27,7 @@ from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.spaces import JOINT_OBS
 from sb3_wsis.hierarchical.agents import AgentSettings
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
-from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
+from sb3_wsis.hierarchical.evaluation import ValidationEvaluator, log_evaluation
 from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
@@ -162,13 +162,7 @@ class SingleAgentTrainer:
         """Play the validation days; keep the best model."""
         n = self.model.num_timesteps
         result = self.evaluator.evaluate(self.team(), n)
-        log = self.model.logger
-        log.record("eval/mean_reward", result.mean_reward)
-        log.record("eval/mean_ep_length", float(np.mean(result.lengths)))
-        for key in ("FS", "VO", "total_profit"):
-            log.record(f"eval/{key}", float(np.mean(result.metrics[key])))
-        log.record("time/total_timesteps", n, exclude="tensorboard")
-        log.dump(n)
+        log_evaluation(self.model.logger, result)
         if result.is_best and self.run_dir is not None:
             self.save(self.run_dir / "best_model.zip")
         return result.mean_reward

@@ -41,7 +41,7 @@ from stable_baselines3.common.utils import LinearSchedule
 from sb3_wsis.envs.base import resolve_config
 from sb3_wsis.envs.config import PRESETS, WSISConfig
 from sb3_wsis.errors import ConfigError
-from sb3_wsis.hierarchical.agents import AgentSettings
+from sb3_wsis.hierarchical.agents import MODEL_KEYS, AgentSettings
 from sb3_wsis.hierarchical.noise import NOISE_TYPES
 from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS
 
@@ -52,23 +52,7 @@ ALGOS = {
     "pama_ddpg": ("sb3_wsis/WSISLower-v0", "bilevel"),
 }
 #: Keys that configure one agent (shared, or in an ``upper:``/``lower:`` section).
-AGENT_KEYS = (
-    "policy",
-    "policy_kwargs",
-    "learning_rate",
-    "actor_learning_rate",
-    "buffer_size",
-    "learning_starts",
-    "batch_size",
-    "tau",
-    "gamma",
-    "train_freq",
-    "gradient_steps",
-    "noise_type",
-    "noise_std",
-    "omega_u",
-    "omega_f",
-)
+AGENT_KEYS = ("policy", *(k for k in MODEL_KEYS if k != "device"), "noise_type", "noise_std")
 #: Keys that configure the run.
 RUN_KEYS = (
     "algo",
@@ -111,7 +95,7 @@ _POLICY_KWARGS = (
     "critic_keys",
 )
 _OPTIMIZERS = ("Adam", "AdamW")
-_MODEL_KEYS = tuple(k for k in AGENT_KEYS if k not in ("policy", "noise_type", "noise_std"))
+_MODEL_KEYS = tuple(k for k in MODEL_KEYS if k != "device")
 
 
 def _unknown(key: str, allowed: Sequence[str], where: str) -> ConfigError:
