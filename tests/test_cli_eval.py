@@ -86,3 +86,18 @@ def test_infeasible_battery_config(tmp_path: Path, capsys: pytest.CaptureFixture
     path.write_text(yaml.safe_dump({"battery": {"p_charge_max": 0.0, "p_discharge_max": 0.0}}))
     assert main(["eval", "--controller", "mpc", "-c", str(path), "--days", "low"]) == 2
     assert "battery" in capsys.readouterr().err
+
+
+def test_a_policy_plays_whole_days_whatever_its_training_episodes(tmp_path: Path) -> None:
+    logs = tmp_path / "logs"
+    config = Path(__file__).resolve().parents[1] / "zoo_configs" / "pama_ddpg_quick.yml"
+    argv = ["train", "-c", str(config), "-n", "150", "--log-folder", str(logs), "--no-progress"]
+    assert main([*argv, "-params", "eval_freq:0"]) == 0
+    run = next((logs / "pama_ddpg").iterdir())
+    out = tmp_path / "eval"
+    assert (
+        main(["eval", "--policy", str(run), "--days", "low", "--baselines", "none", "--out", str(out)]) == 0
+    )
+    records = pd.read_csv(out / "records.csv")
+    assert len(records) == 1440  # the quick config trains on 2-hour episodes
+    assert json.loads((out / "run.json").read_text())["preset"] == "realistic"

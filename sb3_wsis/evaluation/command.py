@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +43,8 @@ def resolve_team(
 ) -> tuple[str, WSISConfig, TeamFactory]:
     """The team's name, the config it plays and a factory of fresh teams.
 
-    A policy plays on the config it was trained with unless ``config`` is given.
+    A policy plays on the config it was trained with (with whole-day episodes) unless ``config``
+    is given.
     """
     if controller is not None:
         from sb3_wsis.controllers.registry import make_team
@@ -57,12 +59,21 @@ def resolve_team(
         raise UserError("--option applies to baselines (--controller), not to --policy")
     team = load_policy(policy, weights_only=weights_only)
     trained = team.extra.get("config")
-    cfg = (
-        load_config(config) if config is not None else (trained if trained is not None else load_config(None))
-    )
+    if config is not None:
+        cfg = load_config(config)
+    elif trained is not None:
+        # Its training config, but whole days: training episodes may be shorter (quick configs).
+        cfg = trained.replace(**{"episode.minutes": 1440})
+    else:
+        cfg = load_config(None)
     team = load_policy(policy, config=cfg, weights_only=weights_only)
     name = team.name or Path(policy).stem
     return name, cfg, lambda: team
+
+
+def folder_name(name: str) -> str:
+    """A team's name as a folder name (letters, digits, ``-``, ``_`` and ``.``)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", name).strip("-") or "run"
 
 
 def baseline_names(spec: str, exclude: str) -> list[str]:
@@ -118,7 +129,7 @@ def run_eval(
             result.baselines[base] = made.per_day
     if name in {n.strip() for n in baselines.split(",")}:
         result.baselines[name] = result.per_day  # asked to compare with itself: ratios of 1
-    folder = write_run(out or next_run_folder(Path("runs/eval"), name), result)
+    folder = write_run(out or next_run_folder(Path("runs/eval"), folder_name(name)), result)
     if fmt == "json":
         console.print_json(json.dumps(result.to_json()))
     else:
