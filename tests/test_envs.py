@@ -148,3 +148,31 @@ def test_battery_revenue_drops_only_the_farm_revenue() -> None:
         assert r_bat == pytest.approx(
             -rec["price"] * rec["P_B"] / 60.0 - rec["C_deg"] - 5.0 * rec["P_VG"] - 10.0 * rec["G_L"]
         )
+
+
+def test_wake_advection_delay_reaches_downstream_later() -> None:
+    from sb3_wsis.envs.plant import Plant, WindSeries
+
+    cfg = preset("seed").replace(**{"wake.advection_delay": True, "episode.minutes": 10})
+    # 500 m at 4.17 m/s is two minutes (x / U = 120 s): turbine 1 sees a change at turbine 0
+    # two minutes after it, turbine 2 (1000 m) four minutes after it.
+    n = 10
+    series = WindSeries(np.full(n, 500 / 120), np.full(n, 270.0), np.full(n, 300.0))
+    plant = Plant(cfg)
+    plant.reset(series)  # greedy 1/3 everywhere, steady
+    speeds = [plant.step(0.0)["turbine_speed"].copy()]
+    plant.command_inductions([0.0] + [1 / 3] * 5)  # turbine 0 stops taking energy at minute 1
+    for _ in range(6):
+        speeds.append(plant.step(0.0)["turbine_speed"].copy())
+    s = np.array(speeds)
+    steady = s[0]
+    np.testing.assert_allclose(s[1:3, 1], steady[1])  # minutes 1-2: the old wake still arrives
+    assert s[3, 1] > steady[1] + 0.1  # minute 3: turbine 1 is unwaked by turbine 0
+    np.testing.assert_allclose(s[3, 2], steady[2], atol=1e-12)  # turbine 2 waits for 4 minutes
+    assert s[5, 2] > steady[2]
+
+    no_delay = Plant(preset("seed").replace(**{"episode.minutes": 10}))
+    no_delay.reset(series)
+    no_delay.step(0.0)
+    no_delay.command_inductions([0.0] + [1 / 3] * 5)
+    assert no_delay.step(0.0)["turbine_speed"][1] > steady[1] + 0.1  # at once without the delay

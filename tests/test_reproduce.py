@@ -109,3 +109,23 @@ def test_convergence_rule() -> None:
         {"step": s, "reward": -r} for s, r in [(0, 0.0), (10, 9.0), (20, 10.0), (30, 10.0), (40, 10.0)]
     ]
     assert convergence(falling) == (20, -10.0)
+
+
+def test_the_quick_reproduction_through_the_command_line(tmp_path: Path) -> None:
+    # The README's main job (make demo), end to end: about 1.5 minutes on 2 cores.
+    out = tmp_path / "quick"
+    assert main(["reproduce", "--quick", "--out", str(out), "--jobs", "2"]) == 0
+    report = (out / "report.md").read_text()
+    assert "# Reproduction (quick)" in report and "Failed pieces" not in report
+    results = json.loads((out / "results.json").read_text())
+    assert {r["method"] for r in results["comparison"]} == {
+        "no-battery",
+        "ramp-limiter",
+        "mpc",
+        "oracle",
+        "ddpg",
+        "ma_ddpg",
+        "pama_ddpg",
+    }
+    assert all(r["seeds"] == QUICK.seeds for r in results["comparison"] if r["seeds"] != "-")
+    assert {Path(p).name for p in results["figures"]} == set(FIGURES)
