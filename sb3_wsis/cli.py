@@ -56,11 +56,10 @@ def demo(
     table = Table(title=f"No battery, greedy inductions ({cfg.name} preset)")
     for col in ("day", "energy (MWh)", "profit ($)", "FS (MW)", "VO", "max ramp (MW/min)", "10-min viol."):
         table.add_column(col, justify="right")
-    for name in source.names:
-        day = source.get(name)
+    for day in source.fixed_days():
         m = play_day(cfg, day, Team(name="no battery")).metrics
         table.add_row(
-            name,
+            day.name,
             f"{m['energy_mwh']:.1f}",
             f"{m['total_profit']:,.0f}",
             f"{m['FS']:.1f}",
@@ -189,13 +188,16 @@ def reproduce_command(
     jobs: Annotated[
         int | None, typer.Option("--jobs", "-j", help="Runs in parallel (default: cores).")
     ] = None,
+    report_only: Annotated[
+        bool, typer.Option("--report-only", help="Report what the folder holds now; run nothing.")
+    ] = False,
 ) -> None:
     """Reproduce the seed's section 4: comparison, completeness, PINN curves, robustness, figures."""
     from sb3_wsis.reproduce.command import reproduce, settings_for
 
     settings = settings_for(quick, seeds)
     folder = out or Path("runs") / f"reproduce-{settings.name}"
-    reproduce(folder, settings, workers=jobs, console=console)
+    reproduce(folder, settings, workers=jobs, console=console, report_only=report_only)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -70,6 +70,8 @@ def test_eval_table_and_list(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         ([], "give exactly one of --controller NAME or --policy PATH"),
         (["--policy", "/nonexistent/policy.zip"], "/nonexistent/policy.zip"),
         (["--controller", "mpc", "-c", "battery.yml"], "config file 'battery.yml': not found"),
+        (["--controller", "mpc", "--days", "train"], "days 'train': the training pool"),
+        (["--controller", "mpc-noisy", "-o", "rng=-1"], "controller 'mpc-noisy': bad option value"),
     ],
 )
 def test_eval_mistakes_get_one_message(
@@ -101,3 +103,17 @@ def test_a_policy_plays_whole_days_whatever_its_training_episodes(tmp_path: Path
     records = pd.read_csv(out / "records.csv")
     assert len(records) == 1440  # the quick config trains on 2-hour episodes
     assert json.loads((out / "run.json").read_text())["preset"] == "realistic"
+
+
+def test_more_mistakes_of_other_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    binary = tmp_path / "binary.yml"
+    binary.write_bytes(b"\xff\xfe\x00battery")
+    assert main(["eval", "--controller", "mpc", "-c", str(binary)]) == 2
+    assert "not UTF-8 text" in capsys.readouterr().err
+    assert main(["demo", "--days", "train"]) == 2
+    assert "days 'train'" in capsys.readouterr().err
+    config = Path(__file__).resolve().parents[1] / "zoo_configs" / "ddpg_quick.yml"
+    logs = tmp_path / "logs"
+    assert main(["train", "-c", str(config), "--seed", "-1", "--log-folder", str(logs), "--no-progress"]) == 2
+    assert "--seed: must be a non-negative integer" in capsys.readouterr().err
+    assert not (logs / "ddpg").exists()  # refused before any run folder is made

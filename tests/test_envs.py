@@ -176,3 +176,21 @@ def test_wake_advection_delay_reaches_downstream_later() -> None:
     no_delay.step(0.0)
     no_delay.command_inductions([0.0] + [1 / 3] * 5)
     assert no_delay.step(0.0)["turbine_speed"][1] > steady[1] + 0.1  # at once without the delay
+
+
+def test_idle_is_idle_with_asymmetric_limits() -> None:
+    s = ActionScaling.from_config(preset("seed").replace(**{"battery.p_discharge_max": 0.7}))
+    idle = np.float32(s.battery_action(0.0))
+    assert s.battery_power(idle) == 0.0
+    assert s.battery_power(1.0) == 3.0 and s.battery_power(-1.0) == -0.7
+
+
+def test_joint_env_first_observation_holds_the_grid_power_it_shows() -> None:
+    env = WSISJointEnv("seed", days="test", config_overrides=SHORT)
+    obs, _ = env.reset(seed=0)
+    shown = float(obs[3]) * env.scales.power
+    action = np.zeros(env.n_turbines + 1, dtype=np.float32)
+    action[-1] = env.scaling.battery_action(0.0)
+    _, _, _, _, info = env.step(action)
+    first = info["records"][0]
+    assert first["P_FG"] == pytest.approx(abs(first["P_G"] - shown), abs=1e-5)

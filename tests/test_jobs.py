@@ -81,3 +81,17 @@ def test_cache_failure_and_dependencies(tmp_path: Path, job_module: str) -> None
 def test_unknown_dependency_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="unknown jobs"):
         run_jobs([Job("a", "x:y", deps=("nope",))], tmp_path)
+
+
+def test_a_rerun_dependency_invalidates_its_dependents(tmp_path: Path, job_module: str) -> None:
+    root = tmp_path / "run"
+    root.mkdir()
+    base = Job("base", f"{job_module}:count", {"name": "base", "root": str(root)})
+    top = Job("top", f"{job_module}:count", {"name": "top", "root": str(root)}, deps=("base",))
+    assert {o.status for o in run_jobs([base, top], root).values()} == {"done"}
+    assert {o.status for o in run_jobs([base, top], root).values()} == {"cached"}
+    # The dependency's folder disappears: it reruns, and what was built on it reruns too.
+    (root / "base" / "result.json").unlink()
+    again = run_jobs([base, top], root)
+    assert again["base"].status == "done" and again["top"].status == "done"
+    assert runs(root, "top") == 2

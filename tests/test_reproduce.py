@@ -129,3 +129,25 @@ def test_the_quick_reproduction_through_the_command_line(tmp_path: Path) -> None
     }
     assert all(r["seeds"] == QUICK.seeds for r in results["comparison"] if r["seeds"] != "-")
     assert {Path(p).name for p in results["figures"]} == set(FIGURES)
+
+
+def test_a_killed_training_resumes_from_its_checkpoint(smoke_run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "copy"
+    shutil.copytree(smoke_run, out)
+    job = out / "train" / "comparison" / "pama_ddpg" / "seed0"
+    (run,) = (job / "pama_ddpg").iterdir()
+    # As if killed after its checkpoint of step 120: no final model, no best model, no result.
+    for model in run.glob("*.zip"):
+        model.unlink()
+    (job / "result.json").unlink()
+    checkpoints = sorted((run / "checkpoints").glob("step_*"), key=lambda p: int(p.name.split("_")[1]))
+    for later in checkpoints[1:]:
+        shutil.rmtree(later)
+    (run / "checkpoints" / "latest.json").unlink()
+    reproduce(out, SMOKE, workers=1)
+    assert list((job / "pama_ddpg").iterdir()) == [run]  # the same run folder went on
+    assert "--resume" in (run / "sb3_wsis-WSISLower-v0" / "command.txt").read_text()
+    result = json.loads((job / "result.json").read_text())["result"]
+    assert result["checkpoints"][-1].endswith(f"step_{SMOKE.minutes}")
+    # Its dependents were rerun on top of it; the rest stayed cached.
+    assert not json.loads((out / "results.json").read_text())["failures"]

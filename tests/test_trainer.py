@@ -25,7 +25,6 @@ from sb3_wsis.hierarchical import (
     CheckpointStore,
     UpperAgentHook,
     load,
-    upper_minute_reward,
 )
 
 REPO = Path(__file__).resolve().parents[1]
@@ -93,9 +92,8 @@ def test_upper_reward_is_the_upper_environments() -> None:
     env = BilevelTrainingEnv(
         cfg,
         upper=UpperAgentHook(on_decision),
-        on_record=lambda r: sums.__setitem__(
-            -1, sums[-1] + upper_minute_reward(r, cfg.reward.kappa, cfg.reward.scale)
-        ),
+        # The trainer's clock: each decision's minutes summed as the records arrive.
+        on_record=lambda r: sums.__setitem__(-1, sums[-1] + env.upper_reward(r)),
         days=[day],
     )
     env.reset(options={"day": 0})

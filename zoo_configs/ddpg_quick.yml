@@ -22,6 +22,7 @@ default: &default
     config_overrides:
       reward.scale: 0.01
       episode.minutes: 120
+      episode.random_start: true   # 2-hour windows anywhere in the day, not only 00:00-02:00
   eval_freq: 120
   n_eval_episodes: 1
   save_freq: 120

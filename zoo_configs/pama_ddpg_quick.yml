@@ -24,6 +24,7 @@ default: &default
       reward.scale: 0.01
       reward.lower_revenue: battery   # drop the farm's exogenous revenue from the battery reward (docs/learning.md)
       episode.minutes: 120
+      episode.random_start: true   # 2-hour windows anywhere in the day, not only 00:00-02:00
   lower:
     omega_u: 1.0
     omega_f: 0.1

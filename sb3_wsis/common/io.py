@@ -58,3 +58,29 @@ def atomic_write_json(path: Path, data: Any) -> None:
     :param data: JSON-serialisable data.
     """
     atomic_write_text(Path(path), json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def new_numbered_folder(parent: Path, stem: str) -> Path:
+    """Create ``parent/<stem>_<N>`` with the next free ``N`` from 1 (the rl-zoo convention).
+
+    The ``mkdir`` is exclusive, so two processes started together never share a folder.
+
+    :param parent: where the numbered folders live (created).
+    :param stem: the name before ``_N``.
+    :return: the new, empty folder.
+    """
+    parent = Path(parent)
+    parent.mkdir(parents=True, exist_ok=True)
+    taken = [
+        int(p.name.rsplit("_", 1)[1])
+        for p in parent.glob(f"{stem}_*")
+        if p.is_dir() and p.name.rsplit("_", 1)[1].isdigit()
+    ]
+    n = max(taken, default=0) + 1
+    while True:
+        folder = parent / f"{stem}_{n}"
+        try:
+            folder.mkdir()
+            return folder
+        except FileExistsError:
+            n += 1

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import WindSeries
+from sb3_wsis.envs.plant import WindSeries, turbine_model
 from sb3_wsis.envs.spaces import ActionScaling
 
 Level = Literal["upper", "lower", "joint"]
@@ -74,8 +74,7 @@ class GreedyUpper(BaseController):
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
         assert self.scaling is not None
-        yaw = np.radians(context.config.turbine.yaw)
-        alpha = np.full(context.config.n_turbines, np.cos(yaw) / 3.0)
+        alpha = np.full(context.config.n_turbines, turbine_model(context.config).greedy_induction)
         self._action = self.scaling.induction_action(alpha)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:

@@ -68,8 +68,7 @@ def upper_observations(series: WindSeries, scales: ObservationScales) -> NDArray
     :meth:`~sb3_wsis.envs.base.WSISEnv.upper_observation`, so an upper controller decides on
     bit-identical inputs.
     """
-    cols = [series.speed / scales.wind, scales.direction(series.direction), series.price / scales.price]  # type: ignore[arg-type]
-    return np.column_stack(cols).astype(np.float32)
+    return scales.upper_many(series.speed, series.direction, series.price)
 
 
 def planned_farm_power(config: WSISConfig, series: WindSeries, upper: BaseController) -> FarmPlan:

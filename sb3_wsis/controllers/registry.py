@@ -238,7 +238,7 @@ def make_team(name: str, config: WSISConfig, **options: Any) -> Team:
         team = spec.factory(config, **options)
     except ConfigError as exc:
         raise ConfigError(f"controller '{name}': {exc}") from None
-    except TypeError as exc:  # a value of the wrong kind reaching a constructor
+    except (TypeError, ValueError) as exc:  # a value of the wrong kind reaching a constructor
         raise ConfigError(f"controller '{name}': bad option value ({exc})") from None
     team.name = name
     return team

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import WSISConfig, load_config
+from sb3_wsis.envs.config import DT_HOURS, WSISConfig, load_config
 from sb3_wsis.envs.days import DaySource, to_series
 from sb3_wsis.envs.plant import Plant
 from sb3_wsis.envs.spaces import ActionScaling, ObservationScales
@@ -76,26 +76,13 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     # -- observations ---------------------------------------------------------------------------
     def upper_observation(self) -> NDArray[np.float32]:
         """``[U, phi, Pr]`` of the current minute, normalised (seed section 3.2.1)."""
-        u, phi, price = self.plant.wind()
-        s = self.scales
-        return np.array([u / s.wind, s.direction(phi), price / s.price], dtype=np.float32)
+        return self.scales.upper(*self.plant.wind())
 
     def lower_observation(self) -> NDArray[np.float32]:
         """``[U, phi, Pr, P_G(t-1), P_W(t), soc]`` of the current minute, normalised (section 3.2.2)."""
         plant = self.plant
-        u, phi, price = plant.wind()
-        s = self.scales
-        return np.array(
-            [
-                u / s.wind,
-                s.direction(phi),
-                price / s.price,
-                plant.p_grid_prev / s.power,
-                plant.farm_power() / s.power,
-                plant.energy / self.config.battery.capacity,
-            ],
-            dtype=np.float32,
-        )
+        soc = plant.energy / self.config.battery.capacity
+        return self.scales.lower(*plant.wind(), plant.p_grid_prev, plant.farm_power(), soc)
 
     def _box(self, size: int, bound: float) -> gym.spaces.Box:
         return gym.spaces.Box(-bound, bound, shape=(size,), dtype=np.float32)
@@ -113,6 +100,15 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return self._scale * (
             record["revenue"] - record["C_deg"] - self._beta1 * record["P_VG"] - self._beta2 * record["G_L"]
         )
+
+    def upper_reward(self, record: Mapping[str, Any]) -> float:
+        """One minute's share of the farm agent's reward, Eqs. (26)-(27), scaled.
+
+        ``Pr * P_W * dt`` of the minute minus ``kappa`` times the induction clipping distance,
+        which the plant reports (``G_U``) on the record of the decision's minute; summed over a
+        decision's ``f`` minutes it is Eq. (26).
+        """
+        return self._scale * (record["price"] * record["P_W"] * DT_HOURS - self._kappa * record["G_U"])
 
     # -- episodes ------------------------------------------------------------------------------
     def reset(

@@ -51,8 +51,9 @@ class TurbineConfig(_Section):
     :param air_density: rho (kg/m^3), seed 1.2.
     :param power_scale: multiplier on the actuator-disk power ("Powerscale" of Table 1), seed 0.95.
     :param yaw: yaw angle (deg) in ``Cp = 4a(cos(yaw) - a)^2``; 0 in all experiments.
-    :param cut_in: cut-in free-stream speed U_min (m/s), Eq. (2).
-    :param cut_out: cut-out free-stream speed U_max (m/s), Eq. (2).
+    :param cut_in: cut-in speed U_min (m/s), Eq. (2), tested at each turbine's own incoming
+        (waked) speed.
+    :param cut_out: cut-out speed U_max (m/s), Eq. (2), tested likewise.
     :param rated_power: rated power of one turbine (MW); ``None`` is the seed's uncapped disk.
         With a rating, the turbine sheds power in region 3 by lowering its effective induction
         (``a_eff``), which also weakens its wake.
@@ -384,7 +385,8 @@ class EpisodeConfig(_Section):
     :param f: period of the upper level's decisions (minutes), seed 5.
     :param minutes: length of an episode (minutes); one day by default.
     :param random_start: when training, start at a random minute of the day drawn from the
-        training pool (the episode may then run into the next day of the pool).
+        training pool, such that the episode fits in the day (so only episodes shorter than a
+        day start anywhere but midnight).
     :param induction_margin: the upper action box [-1, 1] maps to
         ``[-m * 0.5, 0.5 * (1 + m)]``: a margin ``m > 0`` lets the agent ask for infeasible
         inductions, which the safety rule (Eq. 25) clips and the kappa penalty (Eq. 27) charges.
@@ -668,7 +670,9 @@ def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | N
         if not p.is_file():
             raise ConfigError(f"config file '{p}': not found (give a YAML file or one of {sorted(PRESETS)})")
         try:
-            data = yaml.safe_load(p.read_text()) or {}
+            data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+        except UnicodeDecodeError:
+            raise ConfigError(f"config file '{p}': not UTF-8 text (a YAML file is expected)") from None
         except yaml.YAMLError as exc:
             raise ConfigError(f"config file '{p}': not valid YAML ({exc})") from None
         if not isinstance(data, Mapping):

@@ -82,6 +82,18 @@ class DaySource:
         """Names of the fixed days (empty for the training pool)."""
         return [d.name for d in self._days]
 
+    def fixed_days(self) -> list[WindDay]:
+        """The fixed days, for evaluation.
+
+        :raises DataError: for the training pool, which is drawn from, never played in full.
+        """
+        if self.training:
+            raise DataError(
+                f"days 'train': the training pool ({len(self._pool)} days) is for training; evaluate on "
+                "test, validation, day names, ISO dates or a CSV"
+            )
+        return list(self._days)
+
     def __len__(self) -> int:
         return len(self._pool) if self.training else len(self._days)
 

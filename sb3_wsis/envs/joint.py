@@ -36,27 +36,17 @@ class WSISJointEnv(WSISEnv):
         self.action_space = self._box(self.n_turbines + 1, 1.0)
 
     def _start(self, context: EpisodeContext) -> NDArray[np.float32]:
+        # The plant ran at greedy inductions before the episode; the agent's first inductions
+        # may then ramp the farm at minute 0, and that ramp is its own.
+        self.plant.hold_grid_power()
         self._p_w_prev = self.plant.farm_power()
         return self._observe()
 
     def _observe(self) -> NDArray[np.float32]:
         plant = self.plant
-        s = self.scales
-        if plant.done:
-            u, phi, price = self._last_wind
-        else:
-            u, phi, price = plant.wind()
-        return np.array(
-            [
-                u / s.wind,
-                s.direction(phi),
-                price / s.price,
-                plant.p_grid_prev / s.power,
-                self._p_w_prev / s.power,
-                plant.energy / self.config.battery.capacity,
-            ],
-            dtype=np.float32,
-        )
+        wind = self._last_wind if plant.done else plant.wind()
+        soc = plant.energy / self.config.battery.capacity
+        return self.scales.lower(*wind, plant.p_grid_prev, self._p_w_prev, soc)
 
     def step(
         self, action: NDArray[np.float32]

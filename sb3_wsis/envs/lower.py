@@ -76,17 +76,9 @@ class WSISLowerEnv(WSISEnv):
     def _final_observation(self, record: Mapping[str, Any]) -> NDArray[np.float32]:
         # After the last minute there is no next wind: repeat the last minute's wind with the
         # new P_G(t-1) and state of charge (only bootstrapping on truncation reads it).
-        s = self.scales
-        return np.array(
-            [
-                record["wind_speed"] / s.wind,
-                s.direction(record["wind_direction"]),
-                record["price"] / s.price,
-                record["P_G"] / s.power,
-                record["P_W"] / s.power,
-                record["soc"],
-            ],
-            dtype=np.float32,
+        r = record
+        return self.scales.lower(
+            r["wind_speed"], r["wind_direction"], r["price"], r["P_G"], r["P_W"], r["soc"]
         )
 
     def physics_spec(self) -> dict[str, float | int]:

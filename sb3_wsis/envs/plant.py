@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from sb3_wsis.envs.config import DT_HOURS, WSISConfig
 from sb3_wsis.physics.battery import Battery
-from sb3_wsis.physics.degradation import degradation_coefficient, lifetime_throughput
+from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
 from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import violation_penalty
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
@@ -195,6 +195,15 @@ class Plant:
         # Until the first step, P_G(-1) follows the inductions commanded for minute 0.
         self._p_grid_prev: float | None = None
 
+    def hold_grid_power(self) -> None:
+        """Fix P_G(-1) now, at the held inductions, instead of at the first decision's.
+
+        For an agent whose first decision sets the inductions and the battery together (the
+        joint environment): its observation already showed P_G(-1), so it must stay that.
+        """
+        if self.t == 0:
+            self._p_grid_prev = self.farm_power()
+
     @property
     def p_grid_prev(self) -> float:
         """P_G of the previous minute (MW); before the first minute, P_W(0) at the held inductions."""
@@ -301,7 +310,7 @@ class Plant:
             "E_B": self.energy,
             "soc": self.energy / self._capacity,
             "revenue": price * p_g * DT_HOURS,
-            "C_deg": self.k_deg * -p_b * DT_HOURS if p_b < 0.0 else 0.0,
+            "C_deg": degradation_cost(self.k_deg, p_b, DT_HOURS),
             "P_VG": violation_penalty(p_fg, self._ramp, self._nu),
             "P_B_request": p_req,
             "G_L": 2.0 * violation,

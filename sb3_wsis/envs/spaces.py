@@ -15,7 +15,7 @@ and the state of charge kept as a fraction of capacity.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -80,9 +80,43 @@ class ObservationScales:
             power_bound=float(np.ceil(1.2 * peak + bat + 1.0)),
         )
 
-    def direction(self, phi: float) -> float:
-        """Normalised direction ``phi / 180 - 1`` in [-1, 1]."""
+    def direction(self, phi: Any) -> Any:
+        """Normalised direction ``phi / 180 - 1`` in [-1, 1] (scalars or arrays).
+
+        A known limit of the seed's scalar direction: it jumps from about +1 to -1 as the wind
+        crosses north. The shipped site rarely blows from there (docs/configuration.md).
+        """
         return phi / 180.0 - 1.0
+
+    def upper(self, speed: float, phi: float, price: float) -> NDArray[np.float32]:
+        """The normalised upper observation ``[U, phi, Pr]`` (:data:`UPPER_OBS`)."""
+        return np.array([speed / self.wind, self.direction(phi), price / self.price], dtype=np.float32)
+
+    def upper_many(self, speed: ArrayLike, phi: ArrayLike, price: ArrayLike) -> NDArray[np.float32]:
+        """:meth:`upper` for every minute at once (the same float64 arithmetic, then float32)."""
+        cols = [
+            np.asarray(speed) / self.wind,
+            self.direction(np.asarray(phi)),
+            np.asarray(price) / self.price,
+        ]
+        return np.column_stack(cols).astype(np.float32)
+
+    def lower(
+        self, speed: float, phi: float, price: float, p_grid_prev: float, p_wind: float, soc: float
+    ) -> NDArray[np.float32]:
+        """The normalised lower observation (:data:`LOWER_OBS`; the joint one has the same scales)."""
+        power = self.power
+        return np.array(
+            [
+                speed / self.wind,
+                phi / 180.0 - 1.0,
+                price / self.price,
+                p_grid_prev / power,
+                p_wind / power,
+                soc,
+            ],
+            dtype=np.float32,
+        )
 
     def decode_lower(self, obs: ArrayLike) -> LowerState:
         """Physical values of a lower (or joint) observation; obs are float32, so ~1e-7 relative."""
@@ -131,9 +165,14 @@ class ActionScaling:
         )
 
     def battery_power(self, action: float) -> float:
-        """Physical battery power (MW) of a [-1, 1] action (clipped to the box first)."""
+        """Physical battery power (MW) of a [-1, 1] action (clipped to the box first).
+
+        Powers within 1e-6 MW of zero are zero: the idle action of asymmetric limits is not a
+        float32 number, and its rounding would otherwise trickle-charge an idle battery.
+        """
         x = min(max(float(action), -1.0), 1.0)
-        return self.p_low + 0.5 * (x + 1.0) * (self.p_high - self.p_low)
+        p = self.p_low + 0.5 * (x + 1.0) * (self.p_high - self.p_low)
+        return 0.0 if abs(p) < 1e-6 else p
 
     def battery_action(self, power: float) -> float:
         """The [-1, 1] action that requests ``power`` (MW), clipped to the box."""

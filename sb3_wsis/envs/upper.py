@@ -11,7 +11,6 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, IdleLower
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
-from sb3_wsis.envs.config import DT_HOURS
 from sb3_wsis.envs.spaces import UPPER_OBS
 
 
@@ -51,17 +50,16 @@ class WSISUpperEnv(WSISEnv):
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold the inductions ``action`` for ``f`` minutes (fewer at the episode's end)."""
         plant = self.plant
-        distance = plant.command_inductions(self.scaling.inductions(action))
-        revenue = 0.0
+        plant.command_inductions(self.scaling.inductions(action))
+        reward = 0.0
         records = []
         for _ in range(self.f):
             p_b = self.scaling.battery_power(self.lower.act(self.lower_observation())[0])
             record = plant.step(p_b)
-            revenue += record["price"] * record["P_W"] * DT_HOURS
+            reward += self.upper_reward(record)
             records.append(record)
             if plant.done:
                 break
-        reward = self._scale * (revenue - self._kappa * distance)
         truncated = plant.done
         obs = self.upper_observation() if not truncated else self._last_upper(records[-1])
         info = dict(records[-1])
@@ -69,8 +67,4 @@ class WSISUpperEnv(WSISEnv):
         return obs, reward, False, truncated, info
 
     def _last_upper(self, record: Mapping[str, Any]) -> NDArray[np.float32]:
-        s = self.scales
-        return np.array(
-            [record["wind_speed"] / s.wind, s.direction(record["wind_direction"]), record["price"] / s.price],
-            dtype=np.float32,
-        )
+        return self.scales.upper(record["wind_speed"], record["wind_direction"], record["price"])

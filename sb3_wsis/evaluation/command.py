@@ -11,10 +11,11 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from sb3_wsis.common.io import new_numbered_folder
 from sb3_wsis.envs.config import WSISConfig, load_config
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import UserError
-from sb3_wsis.evaluation.evaluate import Evaluation, TeamFactory, evaluate, next_run_folder, write_run
+from sb3_wsis.evaluation.evaluate import Evaluation, TeamFactory, evaluate, write_run
 
 #: Columns of the report: metric, header, format.
 COLUMNS = (
@@ -104,8 +105,7 @@ def run_eval(
     from sb3_wsis.controllers.registry import make_team
 
     name, cfg, factory = resolve_team(controller, policy, config, options, weights_only)
-    source = DaySource(cfg, days)
-    day_list = [source.get(n) for n in source.names]
+    day_list = DaySource(cfg, days).fixed_days()
     bases = baseline_names(baselines, exclude=name)
     progress = Progress(
         TextColumn("{task.description}"),
@@ -129,7 +129,7 @@ def run_eval(
             result.baselines[base] = made.per_day
     if name in {n.strip() for n in baselines.split(",")}:
         result.baselines[name] = result.per_day  # asked to compare with itself: ratios of 1
-    folder = write_run(out or next_run_folder(Path("runs/eval"), folder_name(name)), result)
+    folder = write_run(out or new_numbered_folder(Path("runs/eval"), folder_name(name)), result)
     if fmt == "json":
         console.print_json(json.dumps(result.to_json()))
     else:

@@ -169,12 +169,3 @@ def write_run(out: Path, evaluation: Evaluation, argv: Sequence[str] | None = No
 def read_metrics(path: Path) -> dict[str, Any]:
     """The ``metrics.json`` of a run folder."""
     return json.loads((Path(path) / "metrics.json").read_text())
-
-
-def next_run_folder(root: Path, name: str) -> Path:
-    """``root/<name>_<N>`` with the next free ``N`` (the rl-zoo convention)."""
-    root = Path(root)
-    n = 1
-    while (root / f"{name}_{n}").exists():
-        n += 1
-    return root / f"{name}_{n}"

@@ -18,7 +18,6 @@ from sb3_wsis.hierarchical.trainer import (
     BilevelTrainer,
     BilevelTrainingEnv,
     UpperAgentHook,
-    upper_minute_reward,
 )
 
 __all__ = [
@@ -41,5 +40,4 @@ __all__ = [
     "load_policy",
     "make_noise",
     "save_policy",
-    "upper_minute_reward",
 ]

@@ -47,7 +47,6 @@ from sb3_wsis.common.io import atomic_write_json
 from sb3_wsis.controllers.base import BaseController, Level, Team
 from sb3_wsis.controllers.learned import PolicyController
 from sb3_wsis.envs.base import ConfigLike, resolve_config
-from sb3_wsis.envs.config import DT_HOURS
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, UpdateGate, build_agent, start_session
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
@@ -57,15 +56,6 @@ from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG, PhysicsSpec
-
-
-def upper_minute_reward(record: Mapping[str, Any], kappa: float, scale: float) -> float:
-    """One minute's share of the upper reward, Eqs. (26)-(27), as ``WSISUpperEnv.step`` sums it.
-
-    ``Pr * P_W * dt`` for the minute, minus ``kappa`` times the induction clipping distance that
-    the plant reports (in ``G_U``) on the decision minute's record; times ``reward.scale``.
-    """
-    return scale * (record["price"] * record["P_W"] * DT_HOURS - kappa * record["G_U"])
 
 
 class UpperAgentHook(BaseController):
@@ -195,7 +185,7 @@ class BilevelTrainer:
         self.hook = UpperAgentHook(self._upper_decision)
         self.env = BilevelTrainingEnv(self.config, upper=self.hook, on_record=self._on_minute)
         self.layout = BilevelLayout(self.config.n_turbines, self.env.scales.power_bound, centralised)
-        self._kappa, self._scale = self.config.reward.kappa, self.config.reward.scale
+
         self._idle_action = np.array([self.env.scaling.battery_action(0.0)], dtype=np.float32)
         self.evaluator = ValidationEvaluator(
             self.config,
@@ -291,7 +281,7 @@ class BilevelTrainer:
 
     # -- the upper agent -----------------------------------------------------------------------
     def _on_minute(self, record: Mapping[str, Any]) -> None:
-        self._upper_reward += upper_minute_reward(record, self._kappa, self._scale)
+        self._upper_reward += self.env.upper_reward(record)
 
     def _upper_decision(self, upper_obs: NDArray[np.float32]) -> NDArray[np.float32]:
         # The lower state before the new inductions act: P_W at the held inductions.

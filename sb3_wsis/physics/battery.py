@@ -86,7 +86,3 @@ class Battery:
             e = energy + power / self.eta_discharge * self.dt
         # Rounding of room/(eta*dt)*eta*dt can overshoot the window by an ulp.
         return min(max(e, self.e_min), self.e_max)
-
-    def soc(self, energy: float, capacity: float) -> float:
-        """State of charge: energy over nameplate capacity."""
-        return energy / capacity

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from sb3_wsis.errors import UserError
-from sb3_wsis.reproduce.jobs import Outcome, run_jobs
+from sb3_wsis.reproduce.jobs import Outcome, run_jobs, stored_outcomes
 from sb3_wsis.reproduce.plan import build_jobs
 from sb3_wsis.reproduce.report import write_report
 from sb3_wsis.reproduce.settings import FULL, QUICK, Settings
@@ -23,6 +23,7 @@ def reproduce(
     workers: int | None = None,
     console: Console | None = None,
     argv: list[str] | None = None,
+    report_only: bool = False,
 ) -> Path:
     """Run the reproduction's jobs (finished ones are kept), then write the report.
 
@@ -31,6 +32,7 @@ def reproduce(
     :param workers: processes at a time (default: the machine's cores).
     :param console: where progress goes.
     :param argv: the command line to record.
+    :param report_only: write the report from what the folder holds now, run nothing.
     :return: the path of ``report.md``.
     """
     console = console or Console()
@@ -40,6 +42,13 @@ def reproduce(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = build_jobs(settings)
+    if report_only:
+        outcomes = stored_outcomes(jobs, out)
+        meta = {"command": " ".join(argv or ["wsis", *sys.argv[1:]]), "wall": "n/a (report only)"}
+        report = write_report(settings, outcomes, out, meta)
+        done = sum(o.status == "cached" for o in outcomes.values())
+        console.print(f"report: {report}  ({done} of {len(jobs)} pieces finished)")
+        return report
     counts = {"done": 0, "cached": 0, "failed": 0, "skipped": 0}
     t0 = time.perf_counter()
     progress = Progress(

@@ -14,6 +14,7 @@ thread, since the machine's cores are the workers.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import importlib
 import json
 import multiprocessing
@@ -65,12 +66,26 @@ class Outcome:
     seconds: float = 0.0
 
 
-def _fingerprint(job: Job) -> dict[str, Any]:
-    return {"func": job.func, "kwargs": json.loads(json.dumps(dict(job.kwargs), sort_keys=True, default=str))}
+def _digest(result: Mapping[str, Any]) -> str:
+    plain = {k: v for k, v in result.items() if k != "_dir"}  # the folder may move
+    return hashlib.sha256(json.dumps(plain, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def cached_result(root: Path, job: Job) -> dict[str, Any] | None:
-    """The stored result of ``job`` if it finished with the same function and arguments."""
+def _fingerprint(job: Job, dep_results: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """What a stored result must have been made from: the function, the arguments, and the
+    results of the dependencies (so a rerun dependency invalidates everything built on it)."""
+    return {
+        "func": job.func,
+        "kwargs": json.loads(json.dumps(dict(job.kwargs), sort_keys=True, default=str)),
+        "deps": {d: _digest(dep_results[d]) for d in job.deps},
+    }
+
+
+def cached_result(
+    root: Path, job: Job, dep_results: Mapping[str, Mapping[str, Any]]
+) -> dict[str, Any] | None:
+    """The stored result of ``job`` if it finished from the same function, arguments and
+    dependency results."""
     path = Path(root) / job.key / "result.json"
     if not path.is_file():
         return None
@@ -78,9 +93,32 @@ def cached_result(root: Path, job: Job) -> dict[str, Any] | None:
         stored = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    if stored.get("job") != _fingerprint(job):
+    expected = _fingerprint(job, dep_results)
+    found = stored.get("job") or {}
+    if "deps" not in found:  # written before dependency digests were recorded
+        expected.pop("deps")
+    if found != expected:
         return None
     return stored.get("result")
+
+
+def stored_outcomes(jobs: Iterable[Job], root: Path) -> dict[str, Outcome]:
+    """What the folder holds for each job, without running or checking anything.
+
+    For reporting a reproduction while it runs (``wsis reproduce --report-only``): a finished
+    job counts as cached, one with ``error.json`` as failed, the others as not run yet.
+    """
+    out: dict[str, Outcome] = {}
+    for job in jobs:
+        folder = Path(root) / job.key
+        try:
+            out[job.key] = Outcome("cached", json.loads((folder / "result.json").read_text())["result"])
+        except (OSError, ValueError, KeyError):
+            if (folder / "error.json").is_file():
+                out[job.key] = Outcome("failed", error=f"see {folder / 'error.json'}")
+            else:
+                out[job.key] = Outcome("skipped", error="not run yet")
+    return out
 
 
 def _execute(
@@ -114,7 +152,8 @@ def _execute(
             print(traceback.format_exc(), file=log)
             raise
     seconds = time.perf_counter() - t0
-    atomic_write_json(out / "result.json", {"job": _fingerprint(job), "result": result, "seconds": seconds})
+    record = {"job": _fingerprint(job, dep_results), "result": result, "seconds": seconds}
+    atomic_write_json(out / "result.json", record)
     return result, seconds
 
 
@@ -146,10 +185,17 @@ def run_jobs(
         if on_event is not None:
             on_event(key, outcome)
 
-    for key, job in list(pending.items()):
-        result = cached_result(root, job)
-        if result is not None:
-            finish(key, Outcome("cached", result))
+    # A job is cached only on top of cached dependencies: in dependency order, to a fixed point.
+    changed = True
+    while changed:
+        changed = False
+        for key, job in list(pending.items()):
+            if not all(d in outcomes and outcomes[d].status == "cached" for d in job.deps):
+                continue
+            result = cached_result(root, job, {d: outcomes[d].result or {} for d in job.deps})
+            if result is not None:
+                finish(key, Outcome("cached", result))
+                changed = True
 
     threads = 1 if workers > 1 else None
     context = multiprocessing.get_context("spawn")

@@ -5,6 +5,7 @@ Signature ``task(out_dir, **kwargs) -> dict`` (JSON), see :mod:`sb3_wsis.reprodu
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -51,18 +52,28 @@ def train_agent(
     params: Sequence[str] = (),
 ) -> dict[str, Any]:
     """Train one learned method with one seed into ``out_dir`` (the rl-zoo layout)."""
+    from sb3_wsis.hierarchical.checkpoints import CheckpointStore
     from sb3_wsis.training.run import train
 
-    steps = minutes // f if algo == "ddpg" else minutes  # ddpg counts f-minute decisions
-    run = train(
-        config_path=config_path,
-        algo=algo,
-        n_timesteps=max(steps, 1),
-        seed=seed,
-        params=list(params),
-        log_folder=out_dir,
-        progress=False,
-    )
+    steps = max(minutes // f if algo == "ddpg" else minutes, 1)  # ddpg counts f-minute decisions
+    previous = sorted((out_dir / algo).glob("*_*")) if (out_dir / algo).is_dir() else []
+    run = previous[-1] if previous else None
+    if run is not None and any(p.name != "best_model.zip" for p in run.glob("*.zip")):
+        pass  # finished before the job could record it: keep it
+    elif run is not None and CheckpointStore(run / "checkpoints").latest() is not None:
+        run = train(resume=run, n_timesteps=steps, progress=False)  # a killed job goes on
+    else:
+        if run is not None:
+            shutil.rmtree(run)  # died before its first checkpoint: start it again
+        run = train(
+            config_path=config_path,
+            algo=algo,
+            n_timesteps=steps,
+            seed=seed,
+            params=list(params),
+            log_folder=out_dir,
+            progress=False,
+        )
     checkpoints = sorted((run / "checkpoints").glob("step_*"), key=lambda p: int(p.name.split("_")[-1]))
     return {
         "run": str(run.relative_to(out_dir)),

@@ -30,7 +30,7 @@ from typing import Any
 import yaml
 from rich.console import Console
 
-from sb3_wsis.common.io import atomic_write_text
+from sb3_wsis.common.io import atomic_write_text, new_numbered_folder
 from sb3_wsis.envs.config import dump_config
 from sb3_wsis.errors import ConfigError, UserError
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore
@@ -43,21 +43,7 @@ _console = Console(stderr=True)
 
 def new_run_dir(log_folder: Path, algo: str, env_name: str) -> Path:
     """Create ``<log_folder>/<algo>/<env_name>_<N>`` with the next free ``N`` (from 1)."""
-    parent = Path(log_folder) / algo
-    parent.mkdir(parents=True, exist_ok=True)
-    taken = [
-        int(p.name.rsplit("_", 1)[1])
-        for p in parent.glob(f"{env_name}_*")
-        if p.is_dir() and p.name.rsplit("_", 1)[1].isdigit()
-    ]
-    n = max(taken, default=0) + 1
-    while True:
-        run = parent / f"{env_name}_{n}"
-        try:
-            run.mkdir()  # exclusive: two processes never share a run folder
-            return run
-        except FileExistsError:
-            n += 1
+    return new_numbered_folder(Path(log_folder) / algo, env_name)
 
 
 def command_line(args: dict[str, Any]) -> str:
@@ -189,6 +175,8 @@ def train(
         if total < 1:
             raise ConfigError(f"-n: must be >= 1, got {total}")
         seed = 0 if seed is None else int(seed)
+        if seed < 0:
+            raise ConfigError(f"--seed: must be a non-negative integer, got {seed}")
         run = new_run_dir(Path(log_folder), exp.algo, exp.env_name)
         args = {
             "config": str(config_path),

@@ -372,7 +372,9 @@ def read_entry(path: Path, env_id: str) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"config file '{path}': not found")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"config file '{path}': not UTF-8 text (a YAML file is expected)") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"config file '{path}': not valid YAML ({exc})") from None
     if not isinstance(data, Mapping) or not data:
