@@ -6,7 +6,8 @@ so the same numbers can be recomputed by anyone from a run folder's ``records.cs
 - total profit, Eq. (14): revenue ``sum Pr P_G dt`` minus degradation ``sum C_deg``;
 - penalty: ``sum beta1 P_VG + beta2 G_L`` (the lower reward's penalty terms, Eqs. 28-29);
 - objective: revenue minus degradation minus penalty, the lower level's objective (Eq. 22 with
-  Eq. 29's safety term), i.e. the sum of the unscaled lower rewards: what the oracle maximises;
+  Eq. 29's safety term), i.e. the sum of the unscaled lower rewards of Eq. (28) as the seed writes
+  it (``reward.lower_revenue: grid``): what the oracle maximises;
 - FS, Eq. (41): ``sum P_FG``; VO, Eq. (42): minutes with ``P_FG > P_FG,max + 1e-6`` (the
   tolerance keeps a plan that sits exactly on the threshold from counting);
 - largest one-minute ramp; minutes whose rolling window (``grid.window_minutes``) has a

@@ -3,9 +3,10 @@
 Both training paths (the bi-level trainer and the single-agent DDPG's ``learn()``) evaluate the
 same way: the current actors, deterministic, play the first ``n_days`` validation days through
 the evaluation runner (:func:`~sb3_wsis.evaluation.runner.play_day`), the one path that plays
-every controller. The score of a day is the sum of the lower reward over the day (Eqs. 28-29,
-scaled by ``reward.scale``), i.e. ``metrics["objective"] * reward.scale``: the same quantity for
-every algorithm, so best models compare. Results go to ``evaluations.npz`` in the layout of SB3's
+every controller. The score of a day is ``metrics["objective"] * reward.scale``: revenue minus
+degradation minus penalty (the sum of Eq. 28-29's lower reward with the farm's revenue, whatever
+``reward.lower_revenue`` the agent trains with), the same quantity for every algorithm, so best
+models compare. Results go to ``evaluations.npz`` in the layout of SB3's
 ``EvalCallback`` (``timesteps``, ``results``, ``ep_lengths``) plus the seed's metrics per day
 (``FS``, ``VO``, ``total_profit``).
 """

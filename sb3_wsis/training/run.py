@@ -162,8 +162,10 @@ def train(
         seed = int(args["seed"])
         meta = run / exp.env_name
         resume_args = {**args, "n_timesteps": total, "resume": str(resume)}
-        with open(meta / "command.txt", "a", encoding="utf-8") as fh:
-            fh.write(command_line(resume_args) + "\n")
+        history = (
+            (meta / "command.txt").read_text(encoding="utf-8") if (meta / "command.txt").is_file() else ""
+        )
+        atomic_write_text(meta / "command.txt", history + command_line(resume_args) + "\n")
         if progress:
             _console.print(f"resuming {run} from {checkpoint.name}")
     else:
