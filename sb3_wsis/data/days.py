@@ -203,10 +203,6 @@ def day_seed(base_seed: int, date: dt.date | str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(base_seed), _as_date(date).toordinal()]))
 
 
-#: Alias of :func:`day_seed`.
-day_rng = day_seed
-
-
 def _as_date(value: dt.date | str) -> dt.date:
     if isinstance(value, dt.datetime):
         return value.date()
@@ -456,7 +452,6 @@ __all__ = [
     "WindDay",
     "build_day",
     "catalog",
-    "day_rng",
     "day_seed",
     "resolve_days",
     "split_table",

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_wsis.data.days import WindDay, build_day, catalog, day_rng, resolve_days
+from sb3_wsis.data.days import WindDay, build_day, catalog, resolve_days
 from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.plant import WindSeries
 from sb3_wsis.errors import DataError
@@ -154,4 +154,4 @@ class DaySource:
         raise DataError(f"reset option 'day': unknown day {key!r}; this environment plays {self.names}")
 
 
-__all__ = ["DaySource", "apply_data_rules", "day_rng", "to_series"]
+__all__ = ["DaySource", "apply_data_rules", "to_series"]
