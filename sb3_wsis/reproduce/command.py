@@ -44,7 +44,11 @@ def reproduce(
     jobs = build_jobs(settings)
     if report_only:
         outcomes = stored_outcomes(jobs, out)
-        meta = {"command": " ".join(argv or ["wsis", *sys.argv[1:]]), "wall": "n/a (report only)"}
+        meta = {
+            "command": " ".join(argv or ["wsis", *sys.argv[1:]]),
+            "wall": "n/a (report only)",
+            "environment": environment(),
+        }
         report = write_report(settings, outcomes, out, meta)
         done = sum(o.status == "cached" for o in outcomes.values())
         console.print(f"report: {report}  ({done} of {len(jobs)} pieces finished)")
@@ -79,6 +83,7 @@ def reproduce(
         "wall": f"{wall / 60:.1f} min",
         "workers": workers,
         "jobs": counts,
+        "environment": environment(),
     }
     report = write_report(settings, outcomes, out, meta)
     console.print(
@@ -89,6 +94,30 @@ def reproduce(
             "[red]some pieces failed[/]: their folders hold log.txt and error.json; rerun to retry them"
         )
     return report
+
+
+def environment() -> dict[str, str]:
+    """Machine and package versions for the report."""
+    import platform
+
+    import gymnasium
+    import numpy
+    import scipy
+    import stable_baselines3
+    import torch
+
+    from sb3_wsis import __version__
+
+    return {
+        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores",
+        "python": platform.python_version(),
+        "sb3_wsis": __version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "gymnasium": gymnasium.__version__,
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+    }
 
 
 def settings_for(quick: bool, seeds: int | None) -> Settings:

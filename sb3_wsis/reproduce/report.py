@@ -374,6 +374,8 @@ def markdown(
         f"learned method; training budget {settings.minutes:,} minutes; test days: {settings.test_days}. "
         f"Learned methods: mean [95 % bootstrap interval] over seeds. Wall time {meta.get('wall', '?')}.",
         "",
+        "Environment: " + ", ".join(f"{k} {v}" for k, v in dict(meta.get("environment", {})).items()),
+        "",
         "## 1. Comparison (seed section 4.2, Fig. 5)",
         "",
         "Means over the test days; ratios are means over days relative to MPC's (per seed, then over seeds).",
