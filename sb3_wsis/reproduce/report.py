@@ -250,6 +250,8 @@ def _bars(
 
 
 def _curve_figure(c: Collected, preset: str, path: Path) -> list[Path]:
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
+
     from sb3_wsis.plotting import save_figure
     from sb3_wsis.plotting.common import new_figure, set_title
 
@@ -267,6 +269,8 @@ def _curve_figure(c: Collected, preset: str, path: Path) -> list[Path]:
                 continue
             ax.plot(steps, mean, color=colours.get(algo), label=f"{algo} ({len(curves)} seeds)")
             ax.fill_between(steps, mean - std, mean + std, color=colours.get(algo), alpha=0.2)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
         ax.set_xlabel("training minutes (lower-level iterations)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
