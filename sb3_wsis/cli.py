@@ -185,6 +185,10 @@ def reproduce_command(
     ] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Output folder (rerun it to resume).")] = None,
     seeds: Annotated[int | None, typer.Option("--seeds", help="Seeds per learned method.")] = None,
+    robustness_seeds: Annotated[
+        int | None,
+        typer.Option("--robustness-seeds", help="Seeds per robustness variant (default: as --seeds)."),
+    ] = None,
     jobs: Annotated[
         int | None, typer.Option("--jobs", "-j", help="Runs in parallel (default: cores).")
     ] = None,
@@ -195,7 +199,7 @@ def reproduce_command(
     """Reproduce the seed's section 4: comparison, completeness, PINN curves, robustness, figures."""
     from sb3_wsis.reproduce.command import reproduce, settings_for
 
-    settings = settings_for(quick, seeds)
+    settings = settings_for(quick, seeds, robustness_seeds)
     folder = out or Path("runs") / f"reproduce-{settings.name}"
     reproduce(folder, settings, workers=jobs, console=console, report_only=report_only)
 

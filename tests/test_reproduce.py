@@ -93,8 +93,12 @@ def test_a_failure_is_reported_with_its_log_and_others_survive(smoke_run: Path, 
 def test_settings_and_cli_mistakes(capsys: pytest.CaptureFixture[str]) -> None:
     assert settings_for(True, None) == QUICK
     assert settings_for(False, 7).seeds == 7 and FULL.seeds == 5
+    full = settings_for(False, None, 3)
+    assert (full.seeds, full.robustness_seeds) == (5, 3)
     assert main(["reproduce", "--quick", "--seeds", "0"]) == 2
     assert "--seeds: must be >= 1" in capsys.readouterr().err
+    assert main(["reproduce", "--quick", "--robustness-seeds", "0"]) == 2
+    assert "--robustness-seeds: must be >= 1" in capsys.readouterr().err
     assert main(["reproduce", "--quick", "--jobs", "0", "--out", "/tmp/never-used"]) == 2
     assert "--jobs: must be >= 1" in capsys.readouterr().err
 

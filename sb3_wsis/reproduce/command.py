@@ -120,6 +120,6 @@ def environment() -> dict[str, str]:
     }
 
 
-def settings_for(quick: bool, seeds: int | None) -> Settings:
-    """The settings of ``--quick`` / full with an optional ``--seeds``."""
-    return (QUICK if quick else FULL).with_seeds(seeds)
+def settings_for(quick: bool, seeds: int | None, robustness_seeds: int | None = None) -> Settings:
+    """The settings of ``--quick`` / full with optional ``--seeds`` and ``--robustness-seeds``."""
+    return (QUICK if quick else FULL).with_seeds(seeds).with_robustness_seeds(robustness_seeds)

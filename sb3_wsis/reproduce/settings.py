@@ -57,6 +57,14 @@ class Settings:
             raise UserError(f"--seeds: must be >= 1, got {seeds}")
         return replace(self, seeds=seeds, robustness_seeds=min(self.robustness_seeds, seeds) or 1)
 
+    def with_robustness_seeds(self, seeds: int | None) -> Settings:
+        """A copy with ``seeds`` seeds per robustness variant; ``None`` keeps them."""
+        if seeds is None:
+            return self
+        if seeds < 1:
+            raise UserError(f"--robustness-seeds: must be >= 1, got {seeds}")
+        return replace(self, robustness_seeds=seeds)
+
 
 #: Minutes: every piece runs in seconds; the README's main job.
 QUICK = Settings(
