@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import io
 import json
 import shutil
 from pathlib import Path
 
 import matplotlib.image as mpimg
 import pytest
+from rich.console import Console
 
 from sb3_wsis.cli import main
 from sb3_wsis.reproduce.command import reproduce, settings_for
@@ -57,6 +59,14 @@ def test_every_table_and_figure(smoke_run: Path) -> None:
     results = json.loads((smoke_run / "results.json").read_text())
     assert not results["failures"]
     assert len(results["robustness_beta1"]) == 5 and len(results["robustness_eta"]) == 3
+    # The breakdown's revenue minus degradation is the comparison's profit.
+    profit = {r["method"]: r["total_profit"] for r in results["comparison"]}
+    for row in results["breakdown"]:
+        if row["method"] in ("mpc", "oracle", "no-battery"):
+            assert row["revenue"] - row["degradation_cost"] == pytest.approx(profit[row["method"]])
+    assert {"pama_ddpg (no-wake)", "pama_ddpg (no-degradation)"} <= {
+        r["method"] for r in results["breakdown"]
+    }
     for name in FIGURES:
         image = mpimg.imread(smoke_run / "figures" / name)
         assert image.ndim == 3 and image.shape[0] > 200 and image.shape[1] > 200
@@ -66,8 +76,12 @@ def test_every_table_and_figure(smoke_run: Path) -> None:
 def test_a_finished_piece_is_not_recomputed(smoke_run: Path) -> None:
     stamps = {p: p.stat().st_mtime_ns for p in smoke_run.glob("*/**/result.json")}
     assert len(stamps) == len(build_jobs(SMOKE))
-    reproduce(smoke_run, SMOKE, workers=1)
+    log = io.StringIO()
+    reproduce(smoke_run, SMOKE, workers=1, console=Console(file=log, width=200))
     assert {p: p.stat().st_mtime_ns for p in smoke_run.glob("*/**/result.json")} == stamps
+    # Not a terminal: one line per piece, so a log file shows how far the run got.
+    lines = [line for line in log.getvalue().splitlines() if " cached " in line]
+    assert len(lines) == len(stamps) and lines[-1].startswith(f"{len(stamps)}/{len(stamps)} cached")
 
 
 def test_a_failure_is_reported_with_its_log_and_others_survive(smoke_run: Path, tmp_path: Path) -> None:

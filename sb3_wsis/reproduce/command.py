@@ -75,6 +75,12 @@ def reproduce(
                 progress.console.print(f"[yellow]skipped[/] {key}: {outcome.error}")
             summary = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
             progress.update(task, advance=1, description=f"{key} ({summary})")
+            if not progress.console.is_terminal:
+                # A log file (nohup, CI) gets no live bar: one line per piece keeps it informative.
+                elapsed = (time.perf_counter() - t0) / 60
+                progress.console.print(
+                    f"{sum(counts.values())}/{len(jobs)} {outcome.status} {key} ({elapsed:.1f} min)"
+                )
 
         outcomes = run_jobs(jobs, out, workers=workers, on_event=on_event)
     wall = time.perf_counter() - t0
