@@ -137,6 +137,36 @@ def comparison_rows(c: Collected) -> list[dict[str, Any]]:
     return rows
 
 
+#: Where a method's profit goes (revenue, degradation) and how hard it works the battery.
+BREAKDOWN = {
+    "energy_mwh": "farm energy (MWh/day)",
+    "revenue": "revenue ($/day)",
+    "degradation_cost": "degradation ($/day)",
+    "discharge_mwh": "discharged (MWh/day)",
+    "cycles": "full cycles/day",
+    "minutes_at_soc_limit": "minutes at an SOC limit",
+}
+
+
+def breakdown_rows(c: Collected) -> list[dict[str, Any]]:
+    """Means over days of :data:`BREAKDOWN`'s metrics: baselines, learned methods, ablations."""
+    named: dict[str, list[dict[str, Any]]] = {n: [r] for n, r in c.baselines.items()}
+    for algo in LEARNED:
+        named[algo] = [r for r in c.learned.get(("comparison", algo), []) if r is not None]
+    for key in ("no-wake", "no-degradation"):
+        named[f"pama_ddpg ({key})"] = [r for r in c.learned.get((key, "pama_ddpg"), []) if r is not None]
+    rows = []
+    for name, results in named.items():
+        if not results:
+            continue
+        row: dict[str, Any] = {"method": name, "seeds": len(results) if name not in c.baselines else "-"}
+        for k in BREAKDOWN:
+            values = [float(r["mean"][k]) for r in results]
+            row[k] = values[0] if name in c.baselines else estimate(values)
+        rows.append(row)
+    return rows
+
+
 def completeness_rows(c: Collected) -> list[dict[str, Any]]:
     """No-wake and no-degradation PAMA-DDPG relative to the complete one, seed by seed."""
     complete = c.learned.get(("comparison", "pama_ddpg"), [])
@@ -409,6 +439,17 @@ def markdown(
         "Seed (WFSim, its own wind and farm): PAMA-DDPG relative to MPC: profit 1.11, FS 0.81, VO 0.78; "
         f"MPC base ${SEED_MPC_BASE['total_profit']}, {SEED_MPC_BASE['FS']} MW, VO {SEED_MPC_BASE['VO']}.",
         "",
+        "Where the profit goes: the farm's energy (the upper level's inductions), the revenue, the "
+        "battery's degradation cost and how hard the battery is worked (means over the test days).",
+        "",
+        _table(
+            ["method", "seeds", *BREAKDOWN.values()],
+            [
+                [r["method"], str(r["seeds"]), *[fmt(r[k], ".4g") for k in BREAKDOWN]]
+                for r in breakdown_rows(c)
+            ],
+        ),
+        "",
         "## 2. Model completeness (section 4.3, Fig. 6)",
         "",
         "PAMA-DDPG trained without the wake model or without the degradation cost, tested in the complete "
@@ -501,6 +542,7 @@ def write_report(
         "settings": settings.__dict__,
         "meta": dict(meta),
         "comparison": comparison_rows(c),
+        "breakdown": breakdown_rows(c),
         "completeness": completeness_rows(c),
         "pinn": pinn_rows(c),
         "curves": c.curves,
