@@ -110,6 +110,23 @@ def _log_formats(verbose: int) -> list[str]:
     return formats
 
 
+def store_transition(
+    model: Any, obs: Any, next_obs: Any, action: Any, reward: float, done: bool, truncated: bool
+) -> None:
+    """One transition into ``model``'s replay buffer, in the batch-of-one layout SB3 stores.
+
+    ``truncated`` goes in as ``TimeLimit.truncated`` so that SB3 bootstraps through a time limit.
+    """
+    model.replay_buffer.add(
+        add_batch_axis(obs),
+        add_batch_axis(next_obs),
+        action,
+        np.array([reward], dtype=np.float32),
+        np.array([done]),
+        [{"TimeLimit.truncated": truncated}],
+    )
+
+
 def rng_state() -> dict[str, Any]:
     """The global generators SB3 uses (replay sampling, torch init and target noise) as JSON."""
     np_state = np.random.get_state()  # noqa: NPY002  (SB3's replay sampling uses the legacy one)
@@ -302,14 +319,7 @@ class BilevelTrainer:
         obs, buffer_action = self._pending
         model = self.upper
         reward = self._upper_reward
-        model.replay_buffer.add(  # type: ignore[union-attr]
-            add_batch_axis(obs),  # type: ignore[arg-type]
-            add_batch_axis(next_obs),  # type: ignore[arg-type]
-            buffer_action,
-            np.array([reward], dtype=np.float32),
-            np.array([done]),
-            [{"TimeLimit.truncated": truncated}],
-        )
+        store_transition(model, obs, next_obs, buffer_action, reward, done, truncated)
         model.num_timesteps += 1
         model._update_current_progress_remaining(model.num_timesteps, model._total_timesteps)
         self._upper_return += reward
@@ -388,14 +398,7 @@ class BilevelTrainer:
             timeout = truncated and not terminated
             lower.num_timesteps += 1
             next_l_obs = self.layout.lower_observation(next_obs, self._upper_action)
-            lower.replay_buffer.add(  # type: ignore[union-attr]
-                add_batch_axis(l_obs),  # type: ignore[arg-type]
-                add_batch_axis(next_l_obs),  # type: ignore[arg-type]
-                buffer_action,
-                np.array([reward], dtype=np.float32),
-                np.array([done]),
-                [{"TimeLimit.truncated": timeout}],
-            )
+            store_transition(lower, l_obs, next_l_obs, buffer_action, reward, done, timeout)
             lower._update_current_progress_remaining(lower.num_timesteps, lower._total_timesteps)
             lower._on_step()
             self.lower_gate.step(episode_done=done)
