@@ -13,6 +13,7 @@ models compare. Results go to ``evaluations.npz`` in the layout of SB3's
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -94,6 +95,19 @@ class ValidationEvaluator:
         self.history.append(result)
         if self.log_path is not None:
             self.write(self.log_path)
+        return result
+
+    def evaluate_and_keep_best(
+        self, team: Team, timesteps: int, logger: Any, save: Callable[[Path], Any], run_dir: Path | None
+    ) -> EvaluationResult:
+        """:meth:`evaluate`, log it under ``eval/``, and save ``best_model.zip`` on a new best.
+
+        The one rule both trainers follow, as SB3's ``EvalCallback`` with ``best_model_save_path``.
+        """
+        result = self.evaluate(team, timesteps)
+        log_evaluation(logger, result)
+        if result.is_best and run_dir is not None:
+            save(run_dir / "best_model.zip")
         return result
 
     def write(self, path: Path) -> None:

@@ -50,7 +50,7 @@ from sb3_wsis.envs.base import ConfigLike, resolve_config
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, UpdateGate, build_agent, start_session
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
-from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator, log_evaluation
+from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator
 from sb3_wsis.hierarchical.observations import BilevelLayout, add_batch_axis, induction_names
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
@@ -457,11 +457,9 @@ class BilevelTrainer:
 
     def evaluate(self) -> EvaluationResult:
         """Play the validation days; keep the best model (as SB3's ``EvalCallback``)."""
-        n = self.lower.num_timesteps
-        result = self.evaluator.evaluate(self.team(), n)
-        log_evaluation(self.lower.logger, result)
-        if result.is_best and self.run_dir is not None:
-            self.save(self.run_dir / "best_model.zip")
+        result = self.evaluator.evaluate_and_keep_best(
+            self.team(), self.lower.num_timesteps, self.lower.logger, self.save, self.run_dir
+        )
         if self._progress is not None:
             self._progress.set_eval(result.mean_reward)
         return result

@@ -159,10 +159,11 @@ def breakdown_rows(c: Collected) -> list[dict[str, Any]]:
     for name, results in named.items():
         if not results:
             continue
-        row: dict[str, Any] = {"method": name, "seeds": len(results) if name not in c.baselines else "-"}
+        baseline = name in c.baselines
+        row: dict[str, Any] = {"method": name, "seeds": "-" if baseline else len(results)}
         for k in BREAKDOWN:
             values = [float(r["mean"][k]) for r in results]
-            row[k] = values[0] if name in c.baselines else estimate(values)
+            row[k] = values[0] if baseline else estimate(values)
         rows.append(row)
     return rows
 

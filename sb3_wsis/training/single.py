@@ -27,7 +27,7 @@ from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.spaces import JOINT_OBS
 from sb3_wsis.hierarchical.agents import AgentSettings
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, read_trainer_state
-from sb3_wsis.hierarchical.evaluation import ValidationEvaluator, log_evaluation
+from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
 from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
@@ -160,11 +160,9 @@ class SingleAgentTrainer:
 
     def evaluate(self) -> float:
         """Play the validation days; keep the best model."""
-        n = self.model.num_timesteps
-        result = self.evaluator.evaluate(self.team(), n)
-        log_evaluation(self.model.logger, result)
-        if result.is_best and self.run_dir is not None:
-            self.save(self.run_dir / "best_model.zip")
+        result = self.evaluator.evaluate_and_keep_best(
+            self.team(), self.model.num_timesteps, self.model.logger, self.save, self.run_dir
+        )
         return result.mean_reward
 
     def save(self, path: Path) -> Path:
