@@ -27,7 +27,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from sb3_wsis.physics.engines import BlockMemo
 from sb3_wsis.physics.farm import FarmState
-from sb3_wsis.physics.turbine import TurbineModel, disk_power, effective_induction
+from sb3_wsis.physics.turbine import (
+    INDUCTION_MAX,
+    INDUCTION_MIN,
+    TurbineModel,
+    disk_power,
+    effective_induction,
+)
 
 Deficit = Literal["niayifar", "bastankhah", "turbopark", "jensen"]
 Turbulence = Literal["crespo-hernandez", "none"]
@@ -199,13 +205,18 @@ class PyWakeFarm:
         :param speed: free-stream speeds U_inf (m/s), shape (T,).
         :param direction: wind directions (deg), shape (T,) or scalar (not binned: PyWake
             takes any direction).
-        :param alpha: commanded inductions after the safety rule, shape (n,) or (T, n).
+        :param alpha: commanded inductions after the safety rule, shape (n,) or (T, n); values
+            outside the disk's ``[0, 1/2]`` are clamped to it.
         :return: the farm state of every minute, arrays of shape (T, n).
         """
         u_inf = np.atleast_1d(np.asarray(speed, dtype=np.float64))
         n_t = u_inf.shape[0]
         wd = np.broadcast_to(np.asarray(direction, dtype=np.float64), (n_t,)).copy()
-        cmd = np.broadcast_to(np.asarray(alpha, dtype=np.float64), (n_t, self.n))
+        # A finite-difference step at a bound leaves the disk's range; a negative thrust would
+        # cast a speed-up, which PyWake's squared-sum superposition refuses (an assertion).
+        cmd = np.clip(
+            np.broadcast_to(np.asarray(alpha, dtype=np.float64), (n_t, self.n)), INDUCTION_MIN, INDUCTION_MAX
+        )
         ws_eff, power = self.run(u_inf, wd, np.ascontiguousarray(cmd.T))
         u_rot = ws_eff.T.copy()
         return FarmState(
