@@ -312,3 +312,34 @@ def test_every_engine_setting_builds_and_runs(deficit: str, turbulence: str) -> 
     assert np.isfinite(state.power).all() and np.isfinite(state.speed).all()
     assert (state.speed[1:4, 1:] < state.speed[1:4, :1]).all()  # the row is waked
     assert (state.power[[0, 4]] == 0).all()  # parked below cut-in and above cut-out
+
+
+@needs_pywake
+def test_out_of_range_inductions_are_clamped_to_the_disk() -> None:
+    # A finite-difference step below a = 0 used to trip PyWake's squared-sum assertion.
+    farm = build_farm(preset("realistic-hifi"))
+    alpha = np.array([[-1e-6, 0.2, 0.5 + 1e-6, 0.3, 0.0, 0.5]])
+    clamped = np.clip(alpha, 0.0, 0.5)
+    got = farm.evaluate(np.array([8.0]), 205.0, alpha)
+    want = farm.evaluate(np.array([8.0]), 205.0, clamped)
+    np.testing.assert_array_equal(got.power, want.power)
+
+
+@needs_pywake
+def test_the_plant_optimal_static_inductions_beat_the_planned_ones_on_the_plant() -> None:
+    from sb3_wsis.controllers.wake_steering import optimal_inductions
+
+    along_row = 205.0
+    jensen = preset("realistic")
+    # On a Jensen plant the plant is the planning model: both optimisations agree exactly.
+    np.testing.assert_array_equal(
+        optimal_inductions(jensen, along_row, model="plant"), optimal_inductions(jensen, along_row)
+    )
+    hifi = preset("realistic-hifi")
+    planned = optimal_inductions(hifi, along_row)
+    plant = optimal_inductions(hifi, along_row, model="plant")
+    np.testing.assert_array_equal(planned, optimal_inductions(jensen, along_row))
+    uncapped = build_farm(hifi.replace(**{"turbine.rated_power": None}))
+    greedy = np.full(hifi.n_turbines, uncapped.turbine.greedy_induction)
+    power = uncapped.evaluate(np.full(3, 8.0), along_row, np.vstack([greedy, planned, plant])).total
+    assert power[2] >= power[0] - 1e-9 and power[2] > power[1]

@@ -106,7 +106,7 @@ def test_bad_horizon_is_answered_with_the_allowed_range(horizon: object) -> None
 @pytest.mark.parametrize(
     ("name", "options", "match"),
     [
-        ("mpc", {"upper": "jensen"}, "'wake' or 'greedy'"),
+        ("mpc", {"upper": "jensen"}, "'wake', 'plant-wake' or 'greedy'"),
         ("mpc", {"end": "never"}, "'free' or 'at-least'"),
         ("mpc", {"terminal_weight": -1.0}, "terminal_weight"),
         ("mpc-noisy", {"noise_rho": 1.0}, "rho"),

@@ -58,12 +58,17 @@ class ControllerSpec:
 def _upper(kind: object) -> BaseController:
     if kind == "wake":
         return WakeSteeringUpper()
+    if kind == "plant-wake":
+        return WakeSteeringUpper(model="plant")
     if kind == "greedy":
         return GreedyUpper()
-    raise ConfigError(f"controller option 'upper': must be 'wake' or 'greedy', got {kind!r}")
+    raise ConfigError(f"controller option 'upper': must be 'wake', 'plant-wake' or 'greedy', got {kind!r}")
 
 
-_UPPER_DOC = "upper level: 'wake' (wake-aware static optimum, default) or 'greedy' (cos(yaw)/3)"
+_UPPER_DOC = (
+    "upper level: 'wake' (wake-aware static optimum on the Jensen model, default), 'plant-wake' "
+    "(the same optimum on the plant's own engine) or 'greedy' (cos(yaw)/3)"
+)
 _SOC_DOCS = {
     "k_soc": "state-of-charge feedback gain (1/h), default 1",
     "soc_ref": "reference state of charge (fraction of capacity), default 0.5",

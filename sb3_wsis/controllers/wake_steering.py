@@ -14,11 +14,17 @@ With rated turbines (region 3) the optimum at the reference speed is still comma
 rating each turbine sheds power by its effective induction anyway (the plant's rule), which the
 static rule does not try to exploit. The MPC plans with this upper level; the seed's ablation
 "without wake model" uses :class:`~sb3_wsis.controllers.base.GreedyUpper`.
+
+``model="plant"`` runs the same optimisation on the plant's own engine (``plant.engine``) instead
+of the Jensen planning model: on a PyWake plant (``realistic-hifi``) these are the best static
+inductions there are, so the energy they add over the Jensen-planned ones is the most a learned
+upper level can gain over MPC's static rule without reading the speed. On a Jensen plant the two
+coincide. The direction bins stay the planning model's, so both rules switch at the same minutes.
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,9 +32,10 @@ from scipy.optimize import minimize
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
 from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import planning_farm
+from sb3_wsis.envs.plant import build_farm, planning_farm
 from sb3_wsis.envs.spaces import ObservationScales
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.physics.engines import FarmEngine
 from sb3_wsis.physics.farm import Farm
 from sb3_wsis.physics.turbine import INDUCTION_MAX, INDUCTION_MIN
 
@@ -38,13 +45,22 @@ REFERENCE_SPEED = 8.0
 _FD_STEP = 1e-6
 
 _Key = tuple[object, ...]
-#: (turbine, farm, wake, speed) -> direction bin -> optimal inductions.
+#: Which farm the optimisation runs on: the Jensen planning model or the plant's engine.
+Model = Literal["planning", "plant"]
+MODELS: tuple[Model, ...] = ("planning", "plant")
+#: (turbine, farm, wake, [plant,] speed) -> direction bin -> optimal inductions.
 _CACHE: dict[_Key, dict[int, NDArray[np.float64]]] = {}
-_FARMS: dict[_Key, Farm] = {}
+_FARMS: dict[_Key, FarmEngine] = {}
 
 
-def _key(config: WSISConfig, reference_speed: float) -> _Key:
-    return (config.turbine, config.farm, config.wake, float(reference_speed))
+def _farm_key(config: WSISConfig, model: Model) -> _Key:
+    # The planning key leaves the plant out: every plant of one system plans with one model.
+    base = (config.turbine, config.farm, config.wake)
+    return base if model == "planning" else (*base, config.plant)
+
+
+def _key(config: WSISConfig, reference_speed: float, model: Model = "planning") -> _Key:
+    return (*_farm_key(config, model), float(reference_speed))
 
 
 def uncapped_farm(config: WSISConfig) -> Farm:
@@ -53,16 +69,26 @@ def uncapped_farm(config: WSISConfig) -> Farm:
     Always the planning model (:func:`~sb3_wsis.envs.plant.planning_farm`), whatever engine
     the plant runs on (``plant.engine``).
     """
-    key = (config.turbine, config.farm, config.wake)
+    farm = _model_farm(config, "planning")
+    assert isinstance(farm, Farm)
+    return farm
+
+
+def _model_farm(config: WSISConfig, model: Model) -> FarmEngine:
+    """The uncapped farm the optimisation of ``model`` runs on, cached."""
+    if model not in MODELS:
+        raise ConfigError(f"wake-aware upper level: model must be one of {', '.join(MODELS)}, got {model!r}")
+    key = _farm_key(config, model)
     farm = _FARMS.get(key)
     if farm is None:
-        farm = planning_farm(config.replace(**{"turbine.rated_power": None}))
+        uncapped = config.replace(**{"turbine.rated_power": None})
+        farm = planning_farm(uncapped) if model == "planning" else build_farm(uncapped)
         _FARMS[key] = farm
     return farm
 
 
 def _negative_power(
-    alpha: NDArray[np.float64], farm: Farm, speed: float, direction: float
+    alpha: NDArray[np.float64], farm: FarmEngine, speed: float, direction: float
 ) -> tuple[float, NDArray[np.float64]]:
     """``-P_W`` (MW) and its gradient, from one evaluation of ``2n + 1`` induction vectors."""
     n = alpha.size
@@ -74,30 +100,34 @@ def _negative_power(
 
 
 def optimal_inductions(
-    config: WSISConfig, direction: float, reference_speed: float = REFERENCE_SPEED
+    config: WSISConfig, direction: float, reference_speed: float = REFERENCE_SPEED, model: Model = "planning"
 ) -> NDArray[np.float64]:
     """Inductions maximising the uncapped farm power at ``reference_speed`` for ``direction``.
 
     :param config: the system config (layout, turbine, wake settings).
     :param direction: wind direction (deg); the result is that of its wake-table bin.
     :param reference_speed: free-stream speed of the optimisation (m/s).
-    :return: one induction per turbine, in ``[0, 1/2]``; never worse than greedy.
+    :param model: ``planning`` (the Jensen model, Eqs. 5-6) or ``plant`` (the plant's engine).
+    :return: one induction per turbine, in ``[0, 1/2]``; never worse than greedy on that model.
     """
-    farm = uncapped_farm(config)
-    b = int(farm.table.bin_of(direction))
-    per_bin = _CACHE.setdefault(_key(config, reference_speed), {})
+    planning = uncapped_farm(config)
+    b = int(planning.table.bin_of(direction))
+    per_bin = _CACHE.setdefault(_key(config, reference_speed, model), {})
     alpha = per_bin.get(b)
     if alpha is None:
-        alpha = _optimise(farm, b * farm.table.resolution, reference_speed)
+        greedy = np.full(planning.n, planning.turbine.greedy_induction)
+        if not planning.table.coef[b].any():
+            alpha = greedy  # no turbine waked in this direction: greedy is optimal
+        else:
+            farm = _model_farm(config, model)
+            alpha = _optimise(farm, greedy, b * planning.table.resolution, reference_speed)
         per_bin[b] = alpha
     return alpha.copy()
 
 
-def _optimise(farm: Farm, direction: float, speed: float) -> NDArray[np.float64]:
-    greedy = np.full(farm.n, farm.turbine.greedy_induction)
-    b = int(farm.table.bin_of(direction))
-    if not farm.table.coef[b].any():
-        return greedy  # no turbine waked in this direction: greedy is optimal
+def _optimise(
+    farm: FarmEngine, greedy: NDArray[np.float64], direction: float, speed: float
+) -> NDArray[np.float64]:
     best, best_value = greedy, _negative_power(greedy, farm, speed, direction)[0]
     # Two starts: greedy and a uniformly derated farm; both reached the same optimum on every
     # layout tried, the second guards against the flat start of a fully waked row.
@@ -138,16 +168,23 @@ class WakeSteeringUpper(BaseController):
     only the direction matters.
 
     :param reference_speed: free-stream speed of the optimisation (m/s), default 8.
+    :param model: ``planning`` (Jensen, default: what MPC plans with) or ``plant`` (the
+        plant's own engine: the best static rule on a plant the model does not describe).
     """
 
     level: ClassVar[Level] = "upper"
     name: ClassVar[str] = "wake-steering"
 
-    def __init__(self, reference_speed: float = REFERENCE_SPEED) -> None:
+    def __init__(self, reference_speed: float = REFERENCE_SPEED, model: Model = "planning") -> None:
         super().__init__()
         if not 0 < reference_speed <= 40:
             raise ConfigError(f"reference_speed: must be in (0, 40] m/s, got {reference_speed!r}")
+        if model not in MODELS:
+            raise ConfigError(
+                f"wake-aware upper level: model must be one of {', '.join(MODELS)}, got {model!r}"
+            )
         self.reference_speed = float(reference_speed)
+        self.model: Model = model
         self._actions: dict[int, NDArray[np.float32]] = {}
 
     def reset(self, context: EpisodeContext) -> None:
@@ -163,7 +200,7 @@ class WakeSteeringUpper(BaseController):
         b = int(self._farm.table.bin_of(direction))
         action = self._actions.get(b)
         if action is None:
-            alpha = optimal_inductions(self._config, direction, self.reference_speed)
+            alpha = optimal_inductions(self._config, direction, self.reference_speed, self.model)
             action = self.scaling.induction_action(alpha)
             self._actions[b] = action
         return action
