@@ -226,12 +226,25 @@ def reproduce_command(
     report_only: Annotated[
         bool, typer.Option("--report-only", help="Report what the folder holds now; run nothing.")
     ] = False,
+    preset: Annotated[
+        str | None,
+        typer.Option(
+            "--preset", help="System preset trained and tested on (default realistic; e.g. realistic-hifi)."
+        ),
+    ] = None,
+    parts: Annotated[
+        str | None,
+        typer.Option(
+            "--parts",
+            help="Comma-separated pieces to run: comparison, completeness, robustness (default all).",
+        ),
+    ] = None,
 ) -> None:
     """Reproduce the seed's section 4: comparison, completeness, PINN curves, robustness, figures."""
     from sb3_wsis.common.io import check_output_folder
     from sb3_wsis.reproduce.command import reproduce, settings_for
 
-    settings = settings_for(quick, seeds, robustness_seeds)
+    settings = settings_for(quick, seeds, robustness_seeds, preset, parts)
     folder = out or Path("runs") / f"reproduce-{settings.name}"
     check_output_folder(folder, "--out" if out else "the default output folder (give --out)")
     reproduce(folder, settings, workers=jobs, console=console, report_only=report_only)

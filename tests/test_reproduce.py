@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.image as mpimg
@@ -124,6 +125,52 @@ def test_settings_and_cli_mistakes(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--robustness-seeds: must be >= 1" in capsys.readouterr().err
     assert main(["reproduce", "--quick", "--jobs", "0", "--out", "/tmp/never-used"]) == 2
     assert "--jobs: must be >= 1" in capsys.readouterr().err
+    assert main(["reproduce", "--quick", "--preset", "wfsim", "--out", "/tmp/never-used"]) == 2
+    assert (
+        "--preset: 'wfsim' is not a preset; allowed: seed, realistic, realistic-hifi"
+        in capsys.readouterr().err
+    )
+    assert main(["reproduce", "--quick", "--parts", "comparison,tables", "--out", "/tmp/never-used"]) == 2
+    err = capsys.readouterr().err
+    assert "--parts: tables is not a part" in err and "comparison, completeness, robustness" in err
+    hifi = settings_for(True, None, None, "realistic-hifi", "completeness, comparison")
+    assert (hifi.name, hifi.preset, hifi.parts) == (
+        "quick-realistic-hifi",
+        "realistic-hifi",
+        ("comparison", "completeness"),
+    )
+
+
+def test_parts_and_presets_choose_the_jobs() -> None:
+    every = build_jobs(QUICK)
+    only = build_jobs(replace(QUICK, parts=("comparison",)))
+    keys = {j.key for j in only}
+    assert {j.key for j in every if j.key.startswith(("baseline/", "train/comparison/"))} <= keys
+    assert not any("no-wake" in k or "beta1" in k or "eta-" in k for k in keys)
+    # The default preset's trainings keep their arguments (a finished reproduction stays cached);
+    # another preset is given to every training.
+    assert not any("env_kwargs.config:" in p for j in every for p in j.kwargs.get("params", ()))
+    hifi = build_jobs(replace(QUICK, preset="realistic-hifi", parts=("comparison",)))
+    trainings = [j for j in hifi if j.key.startswith("train/")]
+    assert trainings and all("env_kwargs.config:realistic-hifi" in j.kwargs["params"] for j in trainings)
+    assert all(
+        j.kwargs["preset"] == "realistic-hifi" for j in hifi if j.key.startswith(("test/", "baseline/"))
+    )
+
+
+def test_a_reproduction_on_the_pywake_plant(tmp_path: Path) -> None:
+    pytest.importorskip("py_wake")
+    settings = replace(
+        SMOKE, name="smoke-hifi", preset="realistic-hifi", parts=("comparison",), test_days="low"
+    )
+    report = reproduce(tmp_path, settings, workers=2).read_text()
+    assert "preset `realistic-hifi`" in report and "Failed pieces" not in report
+    assert report.count("Not run in this reproduction (`--parts comparison`)") == 2
+    results = results_of(tmp_path)
+    assert {r["method"] for r in results["comparison"]} == set(METHODS)
+    (run,) = (tmp_path / "train" / "comparison" / "pama_ddpg_plus" / "seed0" / "pama_ddpg_plus").iterdir()
+    trained_on = (run / "sb3_wsis-WSISLower-v0" / "wsis_config.yml").read_text()
+    assert "engine: pywake" in trained_on
 
 
 def test_convergence_rule() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from rich.console import Console
@@ -126,6 +127,17 @@ def environment() -> dict[str, str]:
     }
 
 
-def settings_for(quick: bool, seeds: int | None, robustness_seeds: int | None = None) -> Settings:
-    """The settings of ``--quick`` / full with optional ``--seeds`` and ``--robustness-seeds``."""
-    return (QUICK if quick else FULL).with_seeds(seeds).with_robustness_seeds(robustness_seeds)
+def settings_for(
+    quick: bool,
+    seeds: int | None,
+    robustness_seeds: int | None = None,
+    preset: str | None = None,
+    parts: str | None = None,
+) -> Settings:
+    """The settings of ``--quick`` / full with optional ``--seeds``, ``--robustness-seeds``,
+    ``--preset`` and ``--parts``."""
+    settings = (QUICK if quick else FULL).with_seeds(seeds).with_robustness_seeds(robustness_seeds)
+    settings = settings.with_preset(preset).with_parts(parts)
+    if settings.preset != FULL.preset:
+        settings = replace(settings, name=f"{settings.name}-{settings.preset}")
+    return settings

@@ -26,6 +26,7 @@ from sb3_wsis.reproduce.settings import (
     ETA_VALUES,
     LEARNED,
     SEED_SEQUENCE,
+    ZOO_PRESET,
     Settings,
     zoo_config,
 )
@@ -52,10 +53,17 @@ class Variant:
 
 
 def variants(settings: Settings) -> list[Variant]:
-    """Every trained variant of the reproduction."""
-    out = [Variant("comparison", algo, seeds=settings.seeds) for algo in LEARNED]
-    out.append(Variant("no-wake", "pama_ddpg", {"wake.enabled": False}, seeds=settings.seeds))
-    out.append(Variant("no-degradation", "pama_ddpg", {"degradation.enabled": False}, seeds=settings.seeds))
+    """Every trained variant of the reproduction's parts."""
+    out: list[Variant] = []
+    if "comparison" in settings.parts:
+        out += [Variant("comparison", algo, seeds=settings.seeds) for algo in LEARNED]
+    if "completeness" in settings.parts:
+        out.append(Variant("no-wake", "pama_ddpg", {"wake.enabled": False}, seeds=settings.seeds))
+        out.append(
+            Variant("no-degradation", "pama_ddpg", {"degradation.enabled": False}, seeds=settings.seeds)
+        )
+    if "robustness" not in settings.parts:
+        return out
     default = load_config(settings.preset)
     for beta1 in BETA1_VALUES:
         if beta1 != default.reward.beta1:
@@ -87,7 +95,8 @@ def build_jobs(settings: Settings) -> list[Job]:
     save_every = max(settings.minutes // settings.curve_points, 1)
     for v in variants(settings):
         config_path = str(zoo_config(v.algo, settings))
-        params = [
+        params = [] if settings.preset == ZOO_PRESET else [f"env_kwargs.config:{settings.preset}"]
+        params += [
             f"env_kwargs.config_overrides.{k}:{str(val).lower()}" for k, val in v.train_overrides.items()
         ]
         curve = v.key == "comparison" and v.algo in CURVED

@@ -337,7 +337,12 @@ def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
         counts = np.convolve(over, np.ones(window), mode="valid")
         start = int(np.argmax(counts))
         fig = plot_day(
-            records, day, start=start, minutes=window, ramp_limit=3.0, controller="pama_ddpg (seed 0)"
+            records,
+            day,
+            start=start,
+            minutes=window,
+            ramp_limit=config.grid.ramp_limit,
+            controller="pama_ddpg (seed 0)",
         )
         paths += save_figure(fig, out / f"fig8_battery_{day}", formats=("png",))
     return paths
@@ -402,6 +407,12 @@ def markdown(
 ) -> str:
     """The report's text."""
     comp = comparison_rows(c)
+
+    def not_run(part: str) -> list[str]:
+        if part in settings.parts:
+            return []
+        return [f"Not run in this reproduction (`--parts {','.join(settings.parts)}`).", ""]
+
     parts = [
         f"# Reproduction ({settings.name})",
         "",
@@ -453,6 +464,7 @@ def markdown(
         "",
         "## 2. Model completeness (section 4.3, Fig. 6)",
         "",
+        *not_run("completeness"),
         "PAMA-DDPG trained without the wake model or without the degradation cost, tested in the complete "
         "model, relative to the complete PAMA-DDPG (seed by seed).",
         "",
@@ -503,6 +515,7 @@ def markdown(
         "",
         "## 4. Robustness (section 4.6, Tables 2 and 3)",
         "",
+        *not_run("robustness"),
         robustness_table(c, "beta1", BETA1_VALUES, SEED_TABLE2),
         "",
         robustness_table(c, "eta", ETA_VALUES, SEED_TABLE3),

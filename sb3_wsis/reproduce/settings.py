@@ -18,6 +18,12 @@ LEARNED = ("ddpg", "ma_ddpg", "pama_ddpg", "pama_ddpg_plus")
 CURVED = ("ma_ddpg", "pama_ddpg", "pama_ddpg_plus")
 #: Baselines played beside them.
 BASELINES = ("no-battery", "ramp-limiter", "mpc", "oracle")
+#: The pieces a reproduction can run (``--parts``): the comparison (with its PINN curves), the
+#: model-completeness ablation and the robustness tables.
+PARTS = ("comparison", "completeness", "robustness")
+#: The preset the zoo configs train on (their ``env_kwargs.config``); another preset is passed
+#: to every training as ``env_kwargs.config``.
+ZOO_PRESET = "realistic"
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,7 @@ class Settings:
     :param eval_every: minutes between validation evaluations during training (``None``: the
         zoo config's); the best validation model is the one tested.
     :param extra_params: ``-params`` given to every training (e.g. to shrink a smoke test).
+    :param parts: which of :data:`PARTS` run (the baselines always do).
     """
 
     name: str
@@ -50,6 +57,7 @@ class Settings:
     test_minutes: int = 1440
     eval_every: int | None = None
     extra_params: tuple[str, ...] = ()
+    parts: tuple[str, ...] = PARTS
 
     def with_seeds(self, seeds: int | None) -> Settings:
         """A copy with ``seeds`` learned seeds (also for robustness); ``None`` keeps them."""
@@ -66,6 +74,35 @@ class Settings:
         if seeds < 1:
             raise UserError(f"--robustness-seeds: must be >= 1, got {seeds}")
         return replace(self, robustness_seeds=seeds)
+
+    def with_preset(self, preset: str | None) -> Settings:
+        """A copy on ``preset`` (trained and tested there); ``None`` keeps it.
+
+        :raises UserError: not a preset name.
+        """
+        if preset is None:
+            return self
+        from sb3_wsis.envs.config import PRESETS
+
+        if preset not in PRESETS:
+            raise UserError(f"--preset: '{preset}' is not a preset; allowed: {', '.join(PRESETS)}")
+        return replace(self, preset=preset)
+
+    def with_parts(self, parts: str | None) -> Settings:
+        """A copy running only the comma-separated ``parts``; ``None`` keeps them.
+
+        :raises UserError: an unknown or empty list.
+        """
+        if parts is None:
+            return self
+        chosen = tuple(p.strip() for p in parts.split(",") if p.strip())
+        unknown = [p for p in chosen if p not in PARTS]
+        if unknown or not chosen:
+            raise UserError(
+                f"--parts: {', '.join(unknown) or 'nothing given'} is not a part; "
+                f"allowed: a comma-separated list of {', '.join(PARTS)}"
+            )
+        return replace(self, parts=tuple(p for p in PARTS if p in chosen))
 
 
 #: Minutes: every piece runs in seconds; the README's main job.
