@@ -90,6 +90,14 @@ def variants() -> dict[str, tuple[str, list[str]]]:
     )
     out["plus, residual L2 0.05"] = ("pama_ddpg_plus", ["lower.action_l2:0.05"])
     out["plus, no PINN term"] = ("pama_ddpg_plus", ["lower.omega_f:0.0"])
+    out["plus, zero-initialised residuals, evaluated at start"] = (
+        "pama_ddpg_plus",
+        [
+            "upper.residual:{base: wake-steering, scale: 0.05, zero_init: true}",
+            "lower.residual:{base: ramp-limiter, scale: 1.0, features: true, zero_init: true}",
+            "eval_at_start:true",
+        ],
+    )
     out["plus, residual L2 0.05, no PINN term"] = (
         "pama_ddpg_plus",
         ["lower.action_l2:0.05", "lower.omega_f:0.0"],

@@ -239,6 +239,9 @@ def test_bad_learning_quality_keys_are_one_clear_message(tmp_path: Path) -> None
     bad("residual: {base: ramp-limiter}", "key 'residual': unknown")
     bad("policy_delay: 0", "policy_delay")
     bad("lower: {action_l2: -1}", "action_l2")
+    bad("lower: {residual: {zero_init: true}}", "zero_init: starts the correction of a base")
+    bad("lower: {residual: {base: ramp-limiter, zero_init: 1}}", "zero_init: must be true or false")
+    bad("eval_at_start: maybe", "eval_at_start")
     # A residual battery agent with the PINN term needs the base power among its features.
     path = tmp_path / "nofeat.yml"
     path.write_text(
@@ -266,3 +269,40 @@ def test_action_l2_adds_the_mean_squared_action_to_the_actor_loss() -> None:
     loss, _ = regularised.actor_loss(obs)
     # Same seed, same networks: the only difference is the penalty.
     assert float(loss - base) == pytest.approx(0.3 * float(actions.pow(2).mean()), rel=1e-5)
+
+
+def test_zero_initialised_residuals_start_at_the_base_and_the_start_is_evaluated(
+    tmp_path: Path, config, day
+) -> None:
+    zero = [
+        "upper.residual:{base: wake-steering, scale: 0.05, zero_init: true}",
+        "lower.residual:{base: ramp-limiter, scale: 1.0, features: true, zero_init: true}",
+    ]
+    short = ["learning_starts:60", "env_kwargs.config_overrides.episode.minutes:60"]
+    exp = load_experiment(ZOO / "pama_ddpg_plus_quick.yml", params=[*short, *zero])
+    trainer = BilevelTrainer(
+        exp.config,
+        exp.agents["upper"],
+        exp.agents["lower"],
+        seed=2,
+        algo="pama_ddpg_plus",
+        run_dir=tmp_path / "run",
+        eval_freq=120,
+        eval_at_start=True,
+    )
+    # Untrained: the team is the base controllers, minute for minute.
+    base = play_day(config, day, make_team("ramp-limiter", config)).frame
+    start = play_day(config, day, trainer.team()).frame
+    for column in ("P_W", "P_B", "P_G"):
+        np.testing.assert_array_equal(start[column].to_numpy(), base[column].to_numpy())
+    trainer.learn(240)
+    evaluations = np.load(tmp_path / "run" / "evaluations.npz")
+    assert evaluations["timesteps"].tolist() == [0, 120, 240]
+    # The actor's output layer has moved away from zero: it learns from the base.
+    assert any(float(p.detach().abs().sum()) > 0 for p in trainer.lower.actor.mu[-2].parameters())
+    # Zeroing draws nothing: the models' other weights are those of a default construction.
+    plain = load_experiment(ZOO / "pama_ddpg_plus_quick.yml", params=short)
+    fresh = BilevelTrainer(plain.config, plain.agents["upper"], plain.agents["lower"], seed=2)
+    zeroed = BilevelTrainer(exp.config, exp.agents["upper"], exp.agents["lower"], seed=2)
+    for a, b in zip(fresh.lower.critic.parameters(), zeroed.lower.critic.parameters(), strict=True):
+        assert th.equal(a, b)

@@ -66,11 +66,14 @@ class ResidualSpec:
         actor's action is played as it is (the seed's agents).
     :param scale: range of the correction at action +-1, in MW (lower) or induction (upper).
     :param features: append :data:`LOWER_FEATURES` to the actor's observation (lower only).
+    :param zero_init: start the actor's last layer at zero, so the untrained agent plays the
+        base exactly (Silver et al. 2018 start their residual this way); needs a base.
     """
 
     base: str | None = None
     scale: float = 1.0
     features: bool = False
+    zero_init: bool = False
 
     @property
     def active(self) -> bool:
@@ -86,8 +89,10 @@ class ResidualSpec:
         if data is None:
             return cls()
         if not isinstance(data, Mapping):
-            raise ConfigError(f"{where}: must be a mapping with base, scale, features; got {data!r}")
-        allowed = ("base", "scale", "features")
+            raise ConfigError(
+                f"{where}: must be a mapping with base, scale, features, zero_init; got {data!r}"
+            )
+        allowed = ("base", "scale", "features", "zero_init")
         for key in data:
             if key not in allowed:
                 raise ConfigError(f"{where} key '{key}': unknown; allowed: {', '.join(allowed)}")
@@ -106,7 +111,12 @@ class ResidualSpec:
             raise ConfigError(f"{where}.features: must be true or false, got {features!r}")
         if features and level != "lower":
             raise ConfigError(f"{where}.features: only the lower (battery) agent has residual features")
-        return cls(base=base, scale=float(scale), features=features)
+        zero_init = data.get("zero_init", False)
+        if not isinstance(zero_init, bool):
+            raise ConfigError(f"{where}.zero_init: must be true or false, got {zero_init!r}")
+        if zero_init and base is None:
+            raise ConfigError(f"{where}.zero_init: starts the correction of a base at 0; give a base")
+        return cls(base=base, scale=float(scale), features=features, zero_init=zero_init)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain mapping (what a manifest stores)."""

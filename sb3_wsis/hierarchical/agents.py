@@ -18,6 +18,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
@@ -116,13 +117,30 @@ def build_agent(
     :param noise_seed: seed of the exploration noise's own generator.
     """
     noise = make_noise(settings.noise_type, settings.noise_std, int(np.prod(action_space.shape)), noise_seed)
-    return PINNDDPG(
+    model = PINNDDPG(
         settings.policy,
         SpacesEnv(observation_space, action_space),
         action_noise=noise,
         seed=seed,
         **settings.model_kwargs,
     )
+    if settings.residual.zero_init:
+        zero_last_layer(model)
+    return model
+
+
+def zero_last_layer(model: PINNDDPG) -> None:
+    """Set the actor's (and its target's) output layer to zero: the actor then outputs 0 for
+    every observation, and its first gradients still move that layer (they are its inputs
+    times the critic's action gradient), so learning starts from the base controller.
+
+    Draws no random numbers, so every generator stays where the network's construction left it.
+    """
+    for actor in (model.actor, model.actor_target):
+        linear = [m for m in actor.mu if isinstance(m, th.nn.Linear)][-1]
+        with th.no_grad():
+            linear.weight.zero_()
+            linear.bias.zero_()
 
 
 def start_session(model: PINNDDPG, logger: Logger, total_timesteps: int) -> None:

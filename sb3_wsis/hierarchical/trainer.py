@@ -182,6 +182,9 @@ class BilevelTrainer:
     :param run_dir: where logs, evaluations, the best model and checkpoints go (``None``:
         nowhere; nothing is written).
     :param eval_freq: evaluate every this many lower steps (0: never).
+    :param eval_at_start: also evaluate the untrained agents before the first step (with
+        zero-initialised residuals that scores the base controllers, so the best model is never
+        worse than them on the validation days).
     :param n_eval_episodes: how many validation days an evaluation plays.
     :param save_freq: checkpoint every this many lower steps (0: only at the end or on a stop).
     :param save_replay_buffer: put the replay buffers in checkpoints (needed to resume them).
@@ -210,8 +213,10 @@ class BilevelTrainer:
         log_interval: int = 1,
         resume_from: str | Path | None = None,
         verbose: int = 0,
+        eval_at_start: bool = False,
     ) -> None:
         self.config = resolve_config(config, config_overrides)
+        self.eval_at_start = bool(eval_at_start)
         self.algo = algo
         self.seed = int(seed)
         self.f = self.config.episode.f
@@ -412,6 +417,8 @@ class BilevelTrainer:
             TrainingProgress(self.total_timesteps, self.lower.num_timesteps, self.algo, progress_bar) as bar,
         ):
             self._progress = bar
+            if self.eval_at_start and self.eval_freq > 0 and self.lower.num_timesteps == 0:
+                self.evaluate()
             while self.lower.num_timesteps < self.total_timesteps:
                 if not self._episode(stop):
                     break

@@ -127,6 +127,7 @@ def _build(
         "seed": seed,
         "run_dir": run,
         "eval_freq": r["eval_freq"],
+        "eval_at_start": r.get("eval_at_start", False),
         "n_eval_episodes": r["n_eval_episodes"],
         "save_freq": r["save_freq"],
         "save_replay_buffer": r["save_replay_buffer"],

@@ -57,6 +57,7 @@ class SingleAgentTrainer:
     :param seed: the seed.
     :param run_dir: the run folder (``None``: nothing is written).
     :param eval_freq: evaluate every this many steps (0: never).
+    :param eval_at_start: also evaluate the untrained agent before the first step.
     :param n_eval_episodes: validation days per evaluation.
     :param save_freq: checkpoint every this many steps (0: only at the end or on a stop).
     :param save_replay_buffer: put the replay buffer in checkpoints.
@@ -82,8 +83,10 @@ class SingleAgentTrainer:
         resume_from: Path | None = None,
         algo: str = "ddpg",
         verbose: int = 0,
+        eval_at_start: bool = False,
     ) -> None:
         self.config = config
+        self.eval_at_start = eval_at_start
         self.run_dir = run_dir
         self.algo = algo
         self.eval_freq = eval_freq
@@ -218,6 +221,8 @@ class _TrainingCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._last_rollout_end = self.num_timesteps
+        if self.trainer.eval_at_start and self.trainer.eval_freq > 0 and self.num_timesteps == 0:
+            self.progress.set_eval(self.trainer.evaluate())
 
     def _on_step(self) -> bool:
         n = self.num_timesteps

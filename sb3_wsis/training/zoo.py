@@ -11,7 +11,8 @@ trainer). An entry holds:
   ``learning_starts``, ``batch_size``, ``tau``, ``gamma``, ``train_freq``, ``gradient_steps``,
   ``noise_type`` (``normal`` or ``ornstein-uhlenbeck``), ``noise_std``, ``env_kwargs``
   (``config``: a preset name or a YAML path relative to the config file; ``config_overrides``:
-  dotted keys), ``eval_freq``, ``n_eval_episodes``, ``save_freq``, ``log_interval``, ``device``;
+  dotted keys), ``eval_freq``, ``eval_at_start``, ``n_eval_episodes``, ``save_freq``,
+  ``log_interval``, ``device``;
 - PAMA-DDPG keys: ``actor_learning_rate`` (the seed has 1e-4 for the actor, 1e-2 for the
   critic), ``omega_u``, ``omega_f`` (Eq. 38), ``save_replay_buffer``, ``keep_checkpoints``,
   ``algo``, ``torch_threads`` (``torch.set_num_threads`` for the run; 1 is fastest on small
@@ -67,6 +68,7 @@ RUN_KEYS = (
     "n_timesteps",
     "env_kwargs",
     "eval_freq",
+    "eval_at_start",
     "n_eval_episodes",
     "save_freq",
     "save_replay_buffer",
@@ -514,6 +516,7 @@ def _parse_run(entry: Mapping[str, Any], kind: str, base: Path | None) -> dict[s
         "config": _config_source(env_kwargs.get("config"), base),
         "config_overrides": dict(overrides),
         "eval_freq": _int(entry.get("eval_freq", 0), "eval_freq", 0),
+        "eval_at_start": _bool(entry.get("eval_at_start", False), "eval_at_start"),
         "n_eval_episodes": _int(entry.get("n_eval_episodes", 1), "n_eval_episodes", 1),
         "save_freq": _int(entry.get("save_freq", 0), "save_freq", 0),
         "save_replay_buffer": _bool(entry.get("save_replay_buffer", False), "save_replay_buffer"),
