@@ -41,6 +41,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from numpy.typing import NDArray
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.monitor import ResultsWriter
 
@@ -214,6 +215,7 @@ class BilevelTrainer:
         resume_from: str | Path | None = None,
         verbose: int = 0,
         eval_at_start: bool = False,
+        models: tuple[PINNDDPG, PINNDDPG] | None = None,
     ) -> None:
         self.config = resolve_config(config, config_overrides)
         self.eval_at_start = bool(eval_at_start)
@@ -259,7 +261,11 @@ class BilevelTrainer:
         self.interrupted = False
         self._reset_seed: int | None = self.seed
         state = None
-        if resume_from is None:
+        if models is not None:
+            if resume_from is not None:
+                raise ValueError("give either models or resume_from, not both")
+            self.upper, self.lower = self._adopt(*models)
+        elif resume_from is None:
             self.upper, self.lower = self._build(upper, lower)
         else:
             state = self._load(Path(resume_from))
@@ -276,6 +282,8 @@ class BilevelTrainer:
         self._last_lower_action = self._idle_action.copy()
         self._monitor: ResultsWriter | None = None
         self._progress: TrainingProgress | None = None
+        self._callback: BaseCallback | None = None
+        self._callback_stop = False
 
     # -- construction ----------------------------------------------------------------------------
     def _settings(self, upper: AgentSettings, lower: AgentSettings) -> tuple[AgentSettings, AgentSettings]:
@@ -312,6 +320,21 @@ class BilevelTrainer:
             noise_seed=[self.seed, 0],
         )
         return upper_model, lower_model
+
+    def _adopt(self, upper: PINNDDPG, lower: PINNDDPG) -> tuple[PINNDDPG, PINNDDPG]:
+        """Train models built elsewhere (a loaded policy): their spaces must be this layout's."""
+        n = self.config.n_turbines
+        for role, model, layout, size in (
+            ("upper", upper, self.layout.upper, n),
+            ("lower", lower, self.layout.lower, 1),
+        ):
+            if model.observation_space != layout.space or model.action_space.shape != (size,):
+                raise ValueError(
+                    f"the {role} model's spaces ({model.observation_space}, {model.action_space}) are not "
+                    f"this plant's ({layout.space}, {size} actions)"
+                )
+            model.set_env(SpacesEnv(layout.space, spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)))
+        return upper, lower
 
     def _load(self, checkpoint: Path) -> dict[str, Any]:
         state = read_trainer_state(checkpoint)
@@ -392,13 +415,24 @@ class BilevelTrainer:
                 out[role] = configure(str(self.run_dir / "logs" / name), _log_formats(self.verbose))
         return out
 
-    def learn(self, total_timesteps: int, progress_bar: bool = False) -> BilevelTrainer:
+    def learn(
+        self,
+        total_timesteps: int,
+        progress_bar: bool = False,
+        callback: BaseCallback | None = None,
+        callback_model: Any = None,
+    ) -> BilevelTrainer:
         """Train until the lower agent has ``total_timesteps`` steps (minutes) in all.
 
-        Stops early, with a final checkpoint, on Ctrl-C or SIGTERM (:attr:`interrupted`).
+        Stops early, with a final checkpoint, on Ctrl-C or SIGTERM (:attr:`interrupted`), or
+        when ``callback.on_step()`` returns ``False``.
 
         :param total_timesteps: the run's budget in lower steps (a resumed run counts its past).
         :param progress_bar: show the rich progress bar.
+        :param callback: an SB3 callback, called after every minute, once the minute's
+            transitions are stored and the agents updated.
+        :param callback_model: the model the callback is initialised with, once the agents'
+            loggers exist (:class:`~sb3_wsis.hierarchical.algorithm.BilevelAlgorithm`).
         """
         self.total_timesteps = int(total_timesteps)
         loggers = self._loggers()
@@ -417,6 +451,12 @@ class BilevelTrainer:
             TrainingProgress(self.total_timesteps, self.lower.num_timesteps, self.algo, progress_bar) as bar,
         ):
             self._progress = bar
+            self._callback = callback
+            self._callback_stop = False
+            if callback is not None:
+                if callback_model is not None:
+                    callback.init_callback(callback_model)
+                callback.on_training_start(locals(), globals())
             if self.eval_at_start and self.eval_freq > 0 and self.lower.num_timesteps == 0:
                 self.evaluate()
             while self.lower.num_timesteps < self.total_timesteps:
@@ -424,6 +464,9 @@ class BilevelTrainer:
                     break
             self.interrupted = stop.requested
         self._progress = None
+        if callback is not None:
+            callback.on_training_end()
+        self._callback = None
         if self.checkpoints is not None:
             self.save_checkpoint()
         for model in (self.upper, self.lower):
@@ -444,7 +487,7 @@ class BilevelTrainer:
         ep_return, ep_len, t0 = 0.0, 0, time.time()
         done = False
         while not done:
-            if stop.requested or lower.num_timesteps >= self.total_timesteps:
+            if stop.requested or self._callback_stop or lower.num_timesteps >= self.total_timesteps:
                 return False  # the unfinished day is dropped: its last upper transition is open
             l_obs = self.layout.lower_observation(local, self._upper_action)
             lower._last_obs = add_batch_axis(l_obs)  # type: ignore[assignment]
@@ -515,6 +558,8 @@ class BilevelTrainer:
             self.save_checkpoint()
         if self._progress is not None:
             self._progress.update(n)
+        if self._callback is not None and not self._callback.on_step():
+            self._callback_stop = True
 
     # -- evaluation, saving ------------------------------------------------------------------------
     def team(self) -> Team:
