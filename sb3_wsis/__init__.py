@@ -4,6 +4,7 @@ Importing the package registers the Gymnasium environments ``sb3_wsis/WSIS-v0``,
 ``sb3_wsis/WSISLower-v0`` and ``sb3_wsis/WSISUpper-v0``.
 """
 
+import sys
 from pathlib import Path
 
 from sb3_wsis.registration import register_envs
@@ -11,5 +12,10 @@ from sb3_wsis.registration import register_envs
 __version__ = (Path(__file__).parent / "version.txt").read_text().strip()
 
 register_envs()
+if "rl_zoo3" in sys.modules:
+    # rl-zoo3 imports its --gym-packages after building its tables: add the algorithms now.
+    from sb3_wsis.rl_zoo import register as _register_rl_zoo
+
+    _register_rl_zoo()
 
 __all__ = ["__version__", "register_envs"]

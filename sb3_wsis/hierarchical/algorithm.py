@@ -46,6 +46,8 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback
 from stable_baselines3.common.logger import Logger, configure
+from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.utils import ConstantSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
 from sb3_wsis.envs.config import WSISConfig
@@ -84,10 +86,35 @@ def env_config(env: gym.Env | VecEnv | str | None) -> WSISConfig | None:
     return config
 
 
+def _noise_keys(hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """An SB3 ``action_noise`` object (rl-zoo3 builds one from ``noise_type``/``noise_std``) as
+    the zoo configs' ``noise_type``/``noise_std``: each agent draws its own noise from its own
+    seeded generator, sized to its own action."""
+    noise = hyperparams.pop("action_noise", None)
+    if noise is None:
+        return hyperparams
+    if isinstance(noise, NormalActionNoise):
+        kind, sigma = "normal", noise._sigma
+    elif isinstance(noise, OrnsteinUhlenbeckActionNoise):
+        kind, sigma = "ornstein-uhlenbeck", noise._sigma
+    else:
+        raise ConfigError(
+            f"action_noise: the bi-level methods take normal or ornstein-uhlenbeck noise, got {noise!r}"
+        )
+    sigma = np.asarray(sigma, dtype=np.float64).ravel()
+    if sigma.size == 0 or not np.allclose(sigma, sigma[0]):
+        raise ConfigError(f"action_noise: one standard deviation for every action, got {sigma.tolist()}")
+    return {**hyperparams, "noise_type": kind, "noise_std": float(sigma[0])}
+
+
 def _yaml_form(value: Any) -> Any:
     """rl-zoo3's evaluated hyperparameters back in the zoo configs' YAML form."""
     if isinstance(value, Mapping):
         return {k: _yaml_form(v) for k, v in value.items()}
+    if isinstance(value, ConstantSchedule):
+        return value.val
+    if type(value).__name__ == "SimpleLinearSchedule" and hasattr(value, "initial_value"):
+        return f"lin_{value.initial_value}"  # rl-zoo3's lin_<rate>: the same linear decay to 0
     if isinstance(value, type) and issubclass(value, th.nn.Module):
         for name, cls in ACTIVATIONS.items():
             if cls is value:
@@ -143,7 +170,7 @@ class BilevelAlgorithm:
             "policy": policy,
             "centralised": policy == "CentralisedCriticPolicy",
             "device": device,
-            **_yaml_form(hyperparams),
+            **_yaml_form(_noise_keys(dict(hyperparams))),
         }
         exp = load_experiment(None, self.algo, (), entry=entry)
         if isinstance(env, str):
@@ -218,6 +245,16 @@ class BilevelAlgorithm:
         if self._env is None:
             self._env = DummyVecEnv([lambda: self.make_env("train")])
         return self._env
+
+    @property
+    def env(self) -> VecEnv:
+        """SB3's ``model.env``: :meth:`get_env`."""
+        return self.get_env()
+
+    @env.deleter
+    def env(self) -> None:
+        # rl-zoo3's --optimize deletes it after each trial; a later get_env() makes a new one.
+        self._env = None
 
     def set_env(self, env: gym.Env | VecEnv | str, force_reset: bool = True) -> None:
         """Check that ``env`` is the same plant's (its system config equals the agents').
@@ -339,12 +376,24 @@ class BilevelAlgorithm:
 
     @classmethod
     def load(
-        cls, path: str | Path, env: gym.Env | VecEnv | str | None = None, **kwargs: Any
+        cls,
+        path: str | Path,
+        env: gym.Env | VecEnv | str | None = None,
+        device: str = "auto",
+        custom_objects: Mapping[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
     ) -> BilevelAlgorithm:
         """A saved two-agent policy (:meth:`save`, ``wsis train``), ready to predict or learn on.
 
+        SB3's signature; ``device``, ``custom_objects``, ``print_system_info`` and
+        ``force_reset`` are accepted for SB3's callers (rl-zoo3's ``enjoy``) and have no effect:
+        the agents load on the CPU with their saved hyperparameters.
+
         :param path: the bundle (``.zip``), a policy folder or a run folder.
         :param env: checked to be the same plant (default: the manifest's config).
+        :param kwargs: ``seed``; other SB3 overrides (``buffer_size``, ...) are ignored.
         :raise PolicyError: not a bi-level policy of this algorithm.
         """
         from sb3_wsis.errors import PolicyError
@@ -366,12 +415,10 @@ class BilevelAlgorithm:
             agents["upper"],
             agents["lower"],
             centralised=centralised,
-            seed=int(kwargs.pop("seed", 0) or 0),
+            seed=int(kwargs.get("seed", 0) or 0),
             algo=str(manifest.get("algo", cls.algo)),
             models=(policy.agents["upper"], policy.agents["lower"]),
         )
-        if kwargs:
-            raise ConfigError(f"{cls.__name__}.load: unknown arguments {sorted(kwargs)}")
         return cls(_trainer=trainer)
 
 

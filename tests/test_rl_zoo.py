@@ -1,0 +1,86 @@
+"""rl-zoo3 as a client: train, enjoy and optimise pama_ddpg with rl-zoo3's own scripts."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_wsis.cli import main
+
+rl_zoo3 = pytest.importorskip("rl_zoo3")
+
+REPO = Path(__file__).resolve().parents[1]
+QUICK = REPO / "zoo_configs" / "pama_ddpg_quick.yml"
+COMMON = ["--algo", "pama_ddpg", "--env", "sb3_wsis/WSISLower-v0", "--gym-packages", "sb3_wsis"]
+
+
+def zoo(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "sb3_wsis.rl_zoo", *args],
+        check=False,
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+def test_importing_the_package_registers_with_rl_zoo3() -> None:
+    import sb3_wsis.rl_zoo
+    from sb3_wsis.hierarchical import PAMADDPG
+
+    sb3_wsis.rl_zoo.register()
+    assert rl_zoo3.ALGOS["pama_ddpg"] is PAMADDPG
+    assert {"pinn_ddpg", "ma_ddpg"} <= set(rl_zoo3.ALGOS)
+    from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
+
+    assert "pama_ddpg" in HYPERPARAMS_SAMPLER
+
+
+def test_rl_zoo3_trains_pama_ddpg_and_wsis_eval_plays_it(tmp_path: Path) -> None:
+    logs = tmp_path / "logs"
+    done = zoo(
+        "train", *COMMON, "-conf", str(QUICK), "-n", "240", "-f", str(logs),
+        "--eval-freq", "120", "--eval-episodes", "1", "--seed", "0",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    (run,) = (logs / "pama_ddpg").iterdir()
+    assert (run / "sb3_wsis-WSISLower-v0.zip").is_file() and (run / "best_model.zip").is_file()
+    assert np.load(run / "evaluations.npz")["timesteps"].tolist() == [120, 240]
+    out = tmp_path / "eval"
+    argv = ["eval", "--policy", str(run), "--days", "low", "--baselines", "none", "--out", str(out)]
+    assert main(argv) == 0
+    assert json.loads((out / "run.json").read_text())["controller"].startswith("pama_ddpg")
+    # rl-zoo3's enjoy plays the same run folder.
+    shown = zoo("enjoy", *COMMON, "-f", str(logs), "--no-render", "-n", "150", cwd=tmp_path)
+    assert shown.returncode == 0, shown.stderr[-2000:]
+    assert "Episode Length 120" in shown.stdout
+
+
+def test_rl_zoo3_optimises_pama_ddpg_into_a_study(tmp_path: Path) -> None:
+    storage = f"sqlite:///{tmp_path / 'study.db'}"
+    done = zoo(
+        "train", *COMMON, "-conf", str(QUICK), "-n", "120", "-f", str(tmp_path / "opt"),
+        "--optimize", "--n-trials", "2", "--n-jobs", "1", "--sampler", "random", "--pruner", "none",
+        "--n-evaluations", "1", "--eval-episodes", "1", "--storage", storage, "--study-name", "pama",
+        "--seed", "0",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    import optuna
+
+    study = optuna.load_study(study_name="pama", storage=storage)
+    assert len([t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]) == 2
+
+
+def test_the_launcher_says_how_to_use_it(capsys: pytest.CaptureFixture[str]) -> None:
+    import sb3_wsis.rl_zoo
+
+    assert sb3_wsis.rl_zoo.main(["fly"]) == 2
+    assert "usage: python -m sb3_wsis.rl_zoo {train,enjoy}" in capsys.readouterr().err
