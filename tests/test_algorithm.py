@@ -28,7 +28,9 @@ SMALL = {
     "learning_starts": 40,
     "batch_size": 16,
     "policy_kwargs": {"net_arch": [32, 32], "activation_fn": th.nn.ReLU},
-    "env_kwargs": {"config_overrides": {"episode.minutes": 120, "reward.scale": 0.01}},
+    "env_kwargs": {
+        "config_overrides": {"episode.minutes": 120, "reward.scale": 0.01, "reward.lower_revenue": "battery"}
+    },
 }
 
 

@@ -27,6 +27,24 @@ def test_checkers_pass(env_id: str, name: str) -> None:
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_registered_ids_train_on_the_reward_settings_that_learn(env_id: str) -> None:
+    from sb3_wsis.envs.config import load_config
+    from sb3_wsis.registration import LEARNING_DEFAULTS
+
+    defaults = LEARNING_DEFAULTS[env_id]
+    made = gym.make(env_id).unwrapped.config
+    assert made == load_config("realistic", defaults)
+    assert made.reward.scale == 0.01
+    # The user's own keys win; a config object is taken as it is; the classes keep the presets.
+    assert gym.make(env_id, config="seed", config_overrides={"reward.scale": 1.0}).unwrapped.config == (
+        load_config("seed", {**defaults, "reward.scale": 1.0})
+    )
+    plain = load_config("realistic")
+    assert gym.make(env_id, config=plain).unwrapped.config == plain
+    assert gym.spec(env_id).entry_point and plain.reward.scale == 1.0
+
+
 @pytest.mark.parametrize("cls", [WSISLowerEnv, WSISUpperEnv, WSISJointEnv])
 def test_info_contract_and_episode_length(cls: type) -> None:
     env = cls("realistic", days="test", config_overrides=SHORT)

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import DT_HOURS, WSISConfig, load_config
+from sb3_wsis.envs.config import DT_HOURS, PRESETS, WSISConfig, load_config
 from sb3_wsis.envs.days import DaySource, to_series
 from sb3_wsis.envs.plant import Plant
 from sb3_wsis.envs.spaces import ActionScaling, ObservationScales, checked_vector
@@ -51,6 +51,10 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :param config: config, preset name, YAML path or mapping (default: the realistic preset).
     :param days: the days to play, see :class:`~sb3_wsis.envs.days.DaySource`.
     :param config_overrides: dotted keys applied to the config, e.g. ``{"reward.beta1": 1}``.
+    :param learning_defaults: dotted keys applied beneath ``config_overrides`` when ``config`` is
+        a preset name or ``None`` (the registered ids pass the reward settings the zoo configs
+        train with, :data:`sb3_wsis.registration.LEARNING_DEFAULTS`); a config object, mapping
+        or file is taken as it is.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
@@ -60,8 +64,11 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         config: ConfigLike = None,
         days: str | Sequence[WindDay] = "train",
         config_overrides: Mapping[str, Any] | None = None,
+        learning_defaults: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__()
+        if learning_defaults and (config is None or (isinstance(config, str) and config in PRESETS)):
+            config_overrides = {**learning_defaults, **dict(config_overrides or {})}
         self.config = resolve_config(config, config_overrides)
         self.plant = Plant(self.config)
         self.scales = ObservationScales.from_config(self.config)

@@ -30,8 +30,9 @@ class WSISJointEnv(WSISEnv):
         config: ConfigLike = None,
         days: str | Sequence[WindDay] = "train",
         config_overrides: Mapping[str, Any] | None = None,
+        learning_defaults: Mapping[str, Any] | None = None,
     ) -> None:
-        super().__init__(config, days, config_overrides)
+        super().__init__(config, days, config_overrides, learning_defaults)
         self.observation_space = self._obs_space(len(JOINT_OBS))
         self.action_space = self._box(self.n_turbines + 1, 1.0)
 

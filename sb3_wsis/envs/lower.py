@@ -35,8 +35,9 @@ class WSISLowerEnv(WSISEnv):
         days: str | Sequence[WindDay] = "train",
         upper: BaseController | None = None,
         config_overrides: Mapping[str, Any] | None = None,
+        learning_defaults: Mapping[str, Any] | None = None,
     ) -> None:
-        super().__init__(config, days, config_overrides)
+        super().__init__(config, days, config_overrides, learning_defaults)
         self.upper = self._inner(upper, GreedyUpper, "upper")
         self._battery_revenue = self.config.reward.lower_revenue == "battery"
         self.observation_space = self._obs_space(len(LOWER_OBS))

@@ -35,8 +35,9 @@ class WSISUpperEnv(WSISEnv):
         days: str | Sequence[WindDay] = "train",
         lower: BaseController | None = None,
         config_overrides: Mapping[str, Any] | None = None,
+        learning_defaults: Mapping[str, Any] | None = None,
     ) -> None:
-        super().__init__(config, days, config_overrides)
+        super().__init__(config, days, config_overrides, learning_defaults)
         self.lower = self._inner(lower, IdleLower, "lower")
         self.observation_space = self._obs_space(len(UPPER_OBS))
         self.action_space = self._box(self.n_turbines, 1.0)
