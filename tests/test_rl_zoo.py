@@ -84,3 +84,45 @@ def test_the_launcher_says_how_to_use_it(capsys: pytest.CaptureFixture[str]) -> 
 
     assert sb3_wsis.rl_zoo.main(["fly"]) == 2
     assert "usage: python -m sb3_wsis.rl_zoo {train,enjoy}" in capsys.readouterr().err
+
+
+def test_wsis_eval_applies_a_runs_vecnormalize(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import gymnasium as gym
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from sb3_wsis.hierarchical.normalization import NormalizedPredictor
+    from sb3_wsis.hierarchical.saved_policy import load
+
+    conf = tmp_path / "td3.yml"
+    conf.write_text(
+        "sb3_wsis/WSISLower-v0:\n"
+        "  n_timesteps: 150\n  policy: MlpPolicy\n  normalize: true\n  learning_starts: 50\n"
+        "  policy_kwargs: 'dict(net_arch=[16, 16])'\n"
+        "  env_kwargs: {config_overrides: {episode.minutes: 60}}\n"
+    )
+    logs = tmp_path / "logs"
+    done = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.train", "--algo", "td3", "--env", "sb3_wsis/WSISLower-v0",
+         "--gym-packages", "sb3_wsis", "-conf", str(conf), "-f", str(logs), "--eval-freq", "-1"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    (run,) = (logs / "td3").iterdir()
+    stats = run / "sb3_wsis-WSISLower-v0" / "vecnormalize.pkl"
+    assert stats.is_file()
+    policy = load(run, trust_pickle=True)
+    agent = policy.agents["lower"]
+    assert isinstance(agent, NormalizedPredictor) and policy.normalization == stats
+    # The same actions as the model behind SB3's own VecNormalize.
+    model = TD3.load(run / "sb3_wsis-WSISLower-v0.zip")
+    venv = VecNormalize.load(str(stats), DummyVecEnv([lambda: gym.make("sb3_wsis/WSISLower-v0")]))
+    obs = np.random.default_rng(0).uniform(-1, 1, (20, 6)).astype(np.float32)
+    want, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+    got, _ = agent.predict(obs, deterministic=True)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+    raw, _ = model.predict(obs, deterministic=True)
+    assert not np.allclose(raw, want)  # normalisation matters for this model
+    argv = ["eval", "--policy", str(run), "--trust-pickle", "--days", "low", "--baselines", "none"]
+    assert main([*argv, "--out", str(tmp_path / "eval")]) == 0
+    assert f"observations normalised with {stats}" in " ".join(capsys.readouterr().out.split())

@@ -113,6 +113,9 @@ def run_eval(
     else:
         check_output_folder(DEFAULT_PARENT, "the default run folder (give --out)")
     name, cfg, factory = resolve_team(controller, policy, config, options, trust_pickle)
+    normalization = factory().extra.get("normalization") if policy is not None else None
+    if normalization is not None and fmt != "json":
+        console.print(f"observations normalised with {normalization} (the run's VecNormalize statistics)")
     day_list = DaySource(cfg, days).fixed_days()
     bases = baseline_names(baselines, exclude=name)
     progress = Progress(

@@ -295,6 +295,8 @@ class LoadedPolicy:
     :param agents: predictor per role (an SB3 model, or an SB3 policy when loaded from weights).
     :param manifest: the manifest (``None`` for a bare SB3 zip).
     :param source: the file or folder it came from.
+    :param normalization: the ``vecnormalize.pkl`` its agent's observations go through
+        (:mod:`sb3_wsis.hierarchical.normalization`), if any.
     """
 
     kind: str
@@ -302,6 +304,7 @@ class LoadedPolicy:
     manifest: dict[str, Any] | None
     source: Path
     config: WSISConfig | None = field(default=None)
+    normalization: Path | None = field(default=None)
 
     def __post_init__(self) -> None:
         if self.config is None and self.manifest is not None:
@@ -336,7 +339,12 @@ class LoadedPolicy:
 
     def team(self, name: str | None = None) -> Team:
         """Controllers for the evaluation runner."""
-        extra = {"policy": str(self.source), "config": self.config, "manifest": self.manifest}
+        extra = {
+            "policy": str(self.source),
+            "config": self.config,
+            "manifest": self.manifest,
+            "normalization": self.normalization,
+        }
         label = name or self.name
         if self.kind == "joint":
             return Team(joint=self.controller("joint"), name=label, extra=extra)
@@ -673,7 +681,18 @@ def load(path: str | Path, *, trust_pickle: bool = False, weights_only: bool | N
     resolved = resolve_policy_path(Path(path))
     if resolved.is_dir():
         return _load_folder(resolved, trusted)
-    return _load_zip(resolved, trusted)
+    policy = _load_zip(resolved, trusted)
+    if policy.manifest is None:
+        # A bare SB3 zip (loaded with the pickle loader): rl-zoo3 keeps its observation
+        # normalisation beside it, and without it the model reads the wrong inputs.
+        from sb3_wsis.hierarchical.normalization import find_vecnormalize, load_normalized
+
+        stats = find_vecnormalize(resolved)
+        if stats is not None:
+            (role,) = policy.agents
+            policy.agents[role] = load_normalized(policy.agents[role], stats, resolved)
+            policy.normalization = stats
+    return policy
 
 
 def load_policy(
