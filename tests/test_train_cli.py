@@ -130,7 +130,7 @@ def test_config_errors_are_one_clear_message(tmp_path: Path) -> None:
             load_experiment(path, **kwargs)
 
     bad("default: {algo: ddpg, learning_rat: 0.01}", "did you mean 'learning_rate'")
-    bad("default: {algo: ddpg, policy_kwargs: 'dict(net_arch=[64])'}", "never evaluated")
+    bad("default: {algo: ddpg, policy_kwargs: 'dict(net_arch=[64], activation_fn=eval)'}", "never evaluated")
     bad("default: {algo: ddpg, normalize: true}", "not supported")
     bad("default: {algo: pama_ddpg, policy: CentralisedCriticPolicy}", "omega_f > 0")
     bad("default: {algo: ma_ddpg, policy: CentralisedCriticPolicy, lower: {omega_f: 1}}", "no physics term")
@@ -369,3 +369,32 @@ def test_a_resume_from_an_older_checkpoint_drops_the_episodes_it_replays(
     train(resume=run / "checkpoints" / f"step_{episode}", n_timesteps=3 * episode, progress=False)
     lengths = [int(float(r[1])) for r in rows()]
     assert lengths == [episode] * 3  # 1 kept + 2 replayed, not 5
+
+
+def test_rl_zoo3_string_policy_kwargs_are_read_without_evaluation(tmp_path: Path) -> None:
+    import torch as th
+
+    from sb3_wsis.training.zoo import parse_policy_kwargs
+
+    got = parse_policy_kwargs("dict(net_arch=[64, 64], activation_fn=nn.ReLU, n_critics=2)")
+    assert got == {"net_arch": [64, 64], "activation_fn": th.nn.ReLU, "n_critics": 2}
+    assert parse_policy_kwargs("{'net_arch': [8], 'optimizer_class': th.optim.Adam}")["optimizer_class"] is (
+        th.optim.Adam
+    )
+    for text, fragment in (
+        ("__import__('os').system('true')", "holds"),
+        ("dict(net_arch=[8], activation_fn=os.system)", "names 'os.system'"),
+        ("dict(net_arch=[8]", "not Python syntax"),
+        ("[64, 64]", "is not a dict"),
+    ):
+        with pytest.raises(ConfigError, match=fragment):
+            parse_policy_kwargs(text)
+    # An rl-zoo3-style entry trains with wsis train.
+    config = tmp_path / "pama_ddpg.yml"  # rl-zoo3 names its files by algorithm
+    config.write_text(
+        "sb3_wsis/WSISLower-v0:\n  algo: pama_ddpg\n  policy: CentralisedCriticPolicy\n  n_timesteps: 60\n"
+        "  policy_kwargs: 'dict(net_arch=[16, 16], activation_fn=nn.Tanh)'\n  learning_starts: 30\n"
+        "  lower: {omega_f: 0.1}\n  env_kwargs: {config_overrides: {episode.minutes: 60}}\n"
+    )
+    exp = load_experiment(config)
+    assert exp.agents["lower"].model_kwargs["policy_kwargs"]["activation_fn"] is th.nn.Tanh

@@ -192,17 +192,64 @@ def _activation(value: Any) -> type:
     )
 
 
-def parse_policy_kwargs(value: Any) -> dict[str, Any]:
-    """Check ``policy_kwargs`` (a YAML mapping) and turn names into classes.
+#: Module prefixes rl-zoo3's ``policy_kwargs`` strings name classes under.
+_CLASS_PREFIXES = ("nn", "th.nn", "torch.nn", "th.optim", "torch.optim")
 
-    :param value: the mapping from the config.
+
+def policy_kwargs_string(text: str) -> dict[str, Any]:
+    """rl-zoo3's string ``policy_kwargs`` (``"dict(net_arch=[64, 64], activation_fn=nn.ReLU)"``)
+    as the YAML mapping, read without evaluating it.
+
+    Accepted: a ``dict(...)`` call with keyword arguments or a ``{...}`` literal, whose values are
+    literals (numbers, strings, lists, dicts) or class names under ``nn.``/``th.nn.``/
+    ``torch.nn.``/``th.optim.`` (which become their names, as in the YAML form).
+
+    :raise ConfigError: anything else (names what is allowed).
+    """
+    import ast
+
+    def bad(detail: str) -> ConfigError:
+        return ConfigError(
+            f"hyperparameter 'policy_kwargs': {text!r} {detail}; a string is read, never evaluated: "
+            "give dict(key=value, ...) of literals and nn.<activation> names, or a YAML mapping, e.g. "
+            "'policy_kwargs: {net_arch: [64, 64], activation_fn: ReLU}'"
+        )
+
+    def value(node: ast.expr) -> Any:
+        if isinstance(node, ast.Attribute):
+            dotted = ast.unparse(node.value)
+            if dotted in _CLASS_PREFIXES:
+                return node.attr
+            raise bad(f"names '{ast.unparse(node)}'")
+        if isinstance(node, ast.Call) and ast.unparse(node.func) == "dict" and not node.args:
+            return {kw.arg: value(kw.value) for kw in node.keywords if kw.arg is not None}
+        if isinstance(node, ast.Dict):
+            return {value(k): value(v) for k, v in zip(node.keys, node.values, strict=True) if k is not None}
+        if isinstance(node, ast.List | ast.Tuple):
+            return [value(v) for v in node.elts]
+        try:
+            return ast.literal_eval(node)
+        except ValueError:
+            raise bad(f"holds '{ast.unparse(node)}'") from None
+
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        raise bad("is not Python syntax") from None
+    out = value(tree.body)
+    if not isinstance(out, dict):
+        raise bad("is not a dict")
+    return out
+
+
+def parse_policy_kwargs(value: Any) -> dict[str, Any]:
+    """Check ``policy_kwargs`` (a YAML mapping, or rl-zoo3's string form) and turn names into classes.
+
+    :param value: the mapping (or string, :func:`policy_kwargs_string`) from the config.
     :return: keyword arguments for the SB3 policy.
     """
     if isinstance(value, str):
-        raise ConfigError(
-            "hyperparameter 'policy_kwargs': give a YAML mapping, e.g. "
-            "'policy_kwargs: {net_arch: [64, 64], activation_fn: ReLU}'; strings are never evaluated"
-        )
+        value = policy_kwargs_string(value)
     if not isinstance(value, Mapping):
         raise ConfigError(f"hyperparameter 'policy_kwargs': must be a mapping, got {value!r}")
     import torch as th
