@@ -10,10 +10,11 @@
   zip with a manifest) behind the controller interface.
 """
 
-from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, UpdateGate, build_agent
+from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, build_agent
 from sb3_wsis.hierarchical.algorithm import MADDPG, PAMADDPG, BilevelAlgorithm
 from sb3_wsis.hierarchical.checkpoints import CheckpointStore
 from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
+from sb3_wsis.hierarchical.manual import UpdateGate
 from sb3_wsis.hierarchical.noise import GaussianNoise, OrnsteinUhlenbeckNoise, make_noise
 from sb3_wsis.hierarchical.observations import AgentLayout, BilevelLayout
 from sb3_wsis.hierarchical.saved_policy import LoadedPolicy, check_compatible, load, load_policy, save_policy

@@ -3,24 +3,18 @@
 An SB3 model needs an environment at construction for its spaces; the bi-level trainer drives
 the plant itself, so each model gets a :class:`SpacesEnv` that only carries the spaces.
 :class:`AgentSettings` is one agent's hyperparameters (what a zoo config gives); the loop uses
-SB3's private pieces (``_sample_action``, ``replay_buffer.add``, ``train``, ``num_timesteps``,
-``_update_current_progress_remaining``) exactly as ``OffPolicyAlgorithm.learn`` does, with the
-``learning_starts`` / ``train_freq`` / ``gradient_steps`` gating of :class:`UpdateGate`. These
-are private APIs: the package pins ``stable-baselines3>=2.9.2,<2.10`` and tests the loop.
+SB3's private pieces only through :mod:`sb3_wsis.hierarchical.manual`, which plays
+``OffPolicyAlgorithm.learn``'s part (and is tested against it).
 """
 
 from __future__ import annotations
 
-import time
-from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch as th
-from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
 from sb3_wsis.controllers.residual import ResidualSpec
 from sb3_wsis.hierarchical.noise import Seed, make_noise
@@ -141,63 +135,3 @@ def zero_last_layer(model: PINNDDPG) -> None:
         with th.no_grad():
             linear.weight.zero_()
             linear.bias.zero_()
-
-
-def start_session(model: PINNDDPG, logger: Logger, total_timesteps: int) -> None:
-    """What ``_setup_learn`` would do for a model driven by hand.
-
-    :param model: the model.
-    :param logger: its logger (SB3's ``train()`` records into it).
-    :param total_timesteps: the model's own step budget (its learning-rate schedule runs on it).
-    """
-    model.set_logger(logger)
-    model.start_time = time.time_ns()
-    model._num_timesteps_at_start = model.num_timesteps
-    model._total_timesteps = max(int(total_timesteps), 1)
-    if model.ep_info_buffer is None:
-        model.ep_info_buffer = deque(maxlen=model._stats_window_size)
-        model.ep_success_buffer = deque(maxlen=model._stats_window_size)
-    if model.action_noise is not None:
-        model.action_noise.reset()
-
-
-class UpdateGate:
-    """``OffPolicyAlgorithm.learn``'s update rule for a model stepped by hand.
-
-    A "rollout" is ``train_freq`` steps (or episodes); after each one, if the model has more than
-    ``learning_starts`` steps, it does ``gradient_steps`` updates (``-1``: one per step of the
-    rollout).
-
-    :param model: the model (its ``train_freq`` converted to :class:`TrainFreq`).
-    """
-
-    def __init__(self, model: PINNDDPG) -> None:
-        self.model = model
-        freq = model.train_freq
-        assert isinstance(freq, TrainFreq), "the model's train_freq is converted in _setup_model"
-        self.freq = freq
-        self.steps = 0
-        self.episodes = 0
-
-    def step(self, episode_done: bool) -> int:
-        """Count one step (and the episode's end); update when a rollout completes.
-
-        :param episode_done: whether this step ended an episode.
-        :return: the number of gradient steps done.
-        """
-        self.steps += 1
-        self.episodes += int(episode_done)
-        if self.freq.unit == TrainFrequencyUnit.STEP:
-            complete = self.steps >= self.freq.frequency
-        else:
-            complete = self.episodes >= self.freq.frequency
-        if not complete:
-            return 0
-        steps, self.steps, self.episodes = self.steps, 0, 0
-        model = self.model
-        if model.num_timesteps > 0 and model.num_timesteps > model.learning_starts:
-            gradient_steps = model.gradient_steps if model.gradient_steps >= 0 else steps
-            if gradient_steps > 0:
-                model.train(gradient_steps=gradient_steps, batch_size=model.batch_size)
-                return gradient_steps
-        return 0

@@ -302,14 +302,14 @@ class BilevelAlgorithm:
         """
         trainer = self.trainer
         trainer.log_interval = int(log_interval)
-        loggers = trainer._loggers
+        loggers = trainer.make_loggers
         if self._custom_logger is not None or self.tensorboard_log is not None:
-            trainer._loggers = self._make_loggers(tb_log_name)  # type: ignore[method-assign]
+            trainer.make_loggers = self._make_loggers(tb_log_name)
         try:
             budget = self.num_timesteps + int(total_timesteps)
             trainer.learn(budget, progress_bar, callback=self._callback(callback), callback_model=self)
         finally:
-            trainer._loggers = loggers  # type: ignore[method-assign]
+            trainer.make_loggers = loggers
         return self
 
     def _make_loggers(self, tb_log_name: str) -> Any:

@@ -19,7 +19,7 @@ Discounting: the lower agent discounts per minute with ``gamma``; the upper agen
 spans ``f`` minutes (a semi-Markov step), so its model's ``gamma`` is ``gamma ** f`` unless its
 settings give one. Its ``learning_starts`` defaults to the lower one divided by ``f`` (the same
 warm-up in minutes). Learning starts, train frequency and gradient steps apply per agent in its
-own steps (:class:`~sb3_wsis.hierarchical.agents.UpdateGate`), exactly as SB3's ``learn()``.
+own steps (:class:`~sb3_wsis.hierarchical.manual.UpdateGate`), exactly as SB3's ``learn()``.
 
 Evaluation, checkpoints and the progress bar run on the lower agent's clock (minutes of
 training). The upper reward is the only number computed here from the records, as
@@ -52,7 +52,7 @@ from sb3_wsis.controllers.residual import Residual, ResidualController
 from sb3_wsis.envs.base import ConfigLike, resolve_config
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.envs.spaces import LOWER_OBS
-from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, UpdateGate, build_agent, start_session
+from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, build_agent
 from sb3_wsis.hierarchical.checkpoints import (
     TRAINER_STATE,
     CheckpointStore,
@@ -60,7 +60,15 @@ from sb3_wsis.hierarchical.checkpoints import (
     read_trainer_state,
 )
 from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator
-from sb3_wsis.hierarchical.observations import BilevelLayout, add_batch_axis, induction_names
+from sb3_wsis.hierarchical.manual import (
+    UpdateGate,
+    finish_episode,
+    finish_step,
+    sample_action,
+    start_session,
+    store_transition,
+)
+from sb3_wsis.hierarchical.observations import BilevelLayout, induction_names
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
@@ -131,23 +139,6 @@ def _log_formats(verbose: int) -> list[str]:
     if verbose > 0:
         formats.append("stdout")
     return formats
-
-
-def store_transition(
-    model: Any, obs: Any, next_obs: Any, action: Any, reward: float, done: bool, truncated: bool
-) -> None:
-    """One transition into ``model``'s replay buffer, in the batch-of-one layout SB3 stores.
-
-    ``truncated`` goes in as ``TimeLimit.truncated`` so that SB3 bootstraps through a time limit.
-    """
-    model.replay_buffer.add(
-        add_batch_axis(obs),
-        add_batch_axis(next_obs),
-        action,
-        np.array([reward], dtype=np.float32),
-        np.array([done]),
-        [{"TimeLimit.truncated": truncated}],
-    )
 
 
 def rng_state() -> dict[str, Any]:
@@ -284,6 +275,8 @@ class BilevelTrainer:
         self._progress: TrainingProgress | None = None
         self._callback: BaseCallback | None = None
         self._callback_stop = False
+        #: Where the agents log in the next learn() (default: the run folder's logs, or nowhere).
+        self.make_loggers: Callable[[], dict[str, Logger]] | None = None
 
     # -- construction ----------------------------------------------------------------------------
     def _settings(self, upper: AgentSettings, lower: AgentSettings) -> tuple[AgentSettings, AgentSettings]:
@@ -379,9 +372,7 @@ class BilevelTrainer:
         obs = self.layout.upper_observation(local, view, self._last_lower_action)
         if self._pending is not None:
             self._close_upper(obs, done=False, truncated=False)
-        model = self.upper
-        model._last_obs = add_batch_axis(obs)  # type: ignore[assignment]
-        action, buffer_action = model._sample_action(model.learning_starts, model.action_noise, 1)
+        action, buffer_action = sample_action(self.upper, obs)
         self._pending = (obs, buffer_action)
         self._upper_decisions += 1
         if residual.base is None:
@@ -398,7 +389,7 @@ class BilevelTrainer:
         reward = self._upper_reward
         store_transition(model, obs, next_obs, buffer_action, reward, done, truncated)
         model.num_timesteps += 1
-        model._update_current_progress_remaining(model.num_timesteps, model._total_timesteps)
+        finish_step(model, on_step=False)
         self._upper_return += reward
         self._pending = None
         self._upper_reward = 0.0
@@ -406,6 +397,8 @@ class BilevelTrainer:
 
     # -- the loop ----------------------------------------------------------------------------------
     def _loggers(self) -> dict[str, Logger]:
+        if self.make_loggers is not None:
+            return self.make_loggers()
         out = {}
         for role in ("upper", "lower"):
             if self.run_dir is None:
@@ -490,8 +483,7 @@ class BilevelTrainer:
             if stop.requested or self._callback_stop or lower.num_timesteps >= self.total_timesteps:
                 return False  # the unfinished day is dropped: its last upper transition is open
             l_obs = self.layout.lower_observation(local, self._upper_action)
-            lower._last_obs = add_batch_axis(l_obs)  # type: ignore[assignment]
-            action, buffer_action = lower._sample_action(lower.learning_starts, lower.action_noise, 1)
+            action, buffer_action = sample_action(lower, l_obs)
             # Set before the step: a decision inside it sees this minute's battery action.
             if residual.base is None:
                 self._last_lower_action = np.asarray(buffer_action[0], dtype=np.float32)
@@ -512,8 +504,7 @@ class BilevelTrainer:
                     float(obs[_SOC]), float(next_obs[_SOC]), float(lower.gamma)
                 )
             store_transition(lower, l_obs, next_l_obs, buffer_action, stored, done, timeout)
-            lower._update_current_progress_remaining(lower.num_timesteps, lower._total_timesteps)
-            lower._on_step()
+            finish_step(lower)
             self.lower_gate.step(episode_done=done)
             ep_return += float(reward)
             ep_len += 1
@@ -532,10 +523,7 @@ class BilevelTrainer:
             (self.lower, ep_return, ep_len),
             (self.upper, self._upper_return, self._upper_decisions),
         ):
-            model._episode_num += 1
-            model.ep_info_buffer.append({"r": ret, "l": length, "t": seconds})  # type: ignore[union-attr]
-            if model.action_noise is not None:
-                model.action_noise.reset()
+            finish_episode(model, ret, length, seconds)
         if self._monitor is not None:
             self._monitor.write_row(
                 {

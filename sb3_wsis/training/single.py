@@ -33,6 +33,7 @@ from sb3_wsis.hierarchical.checkpoints import (
     read_trainer_state,
 )
 from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
+from sb3_wsis.hierarchical.manual import episode_count
 from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
@@ -185,7 +186,7 @@ class SingleAgentTrainer:
         return {
             "algo": self.algo,
             "lower_steps": int(self.model.num_timesteps),
-            "episodes": int(self.model._episode_num),
+            "episodes": episode_count(self.model),
             "session": self.session,
             "total_timesteps": self.total_timesteps,
             "seed": self.model.seed,
