@@ -21,12 +21,12 @@ demo: $(STAMP)
 	$(BIN)/wsis reproduce --quick --out runs/reproduce-quick
 
 test: $(STAMP)
-	$(BIN)/ruff check sb3_wsis tests benchmarks scripts
-	$(BIN)/ruff format --check sb3_wsis tests benchmarks scripts
+	$(BIN)/ruff check sb3_wsis tests benchmarks scripts examples
+	$(BIN)/ruff format --check sb3_wsis tests benchmarks scripts examples
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check sb3_wsis tests benchmarks scripts
+	$(BIN)/ruff check sb3_wsis tests benchmarks scripts examples
 
 format: $(STAMP)
 	$(BIN)/ruff format sb3_wsis tests benchmarks scripts

@@ -96,3 +96,27 @@ def test_render_draws_the_minute() -> None:
     assert parallel_env(days="test", config_overrides=SHORT).render() is None
     with pytest.raises(ValueError, match="render_mode"):
         parallel_env(render_mode="human")
+
+
+def test_the_parameter_sharing_example_trains() -> None:
+    pytest.importorskip("supersuit")
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "pettingzoo_parameter_sharing.py"
+    spec = importlib.util.spec_from_file_location("example", path)
+    assert spec is not None and spec.loader is not None
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    model = example.train(steps=256, seed=0, minutes=60)
+    assert model.num_timesteps >= 256
+    first = example.train(steps=256, seed=1, minutes=60)
+    again = example.train(steps=256, seed=1, minutes=60)
+    for a, b in zip(first.policy.parameters(), again.policy.parameters(), strict=True):
+        assert th_equal(a, b)  # same seed, same result
+
+
+def th_equal(a, b) -> bool:
+    import torch as th
+
+    return bool(th.equal(a, b))
