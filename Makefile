@@ -29,8 +29,8 @@ lint: $(STAMP)
 	$(BIN)/ruff check sb3_wsis tests benchmarks scripts examples
 
 format: $(STAMP)
-	$(BIN)/ruff format sb3_wsis tests benchmarks scripts
-	$(BIN)/ruff check --fix sb3_wsis tests benchmarks scripts
+	$(BIN)/ruff format sb3_wsis tests benchmarks scripts examples
+	$(BIN)/ruff check --fix sb3_wsis tests benchmarks scripts examples
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache
