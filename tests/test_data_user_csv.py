@@ -233,3 +233,74 @@ def test_messages_are_single_line(tmp_path):
     message = _error(_write(tmp_path, GOOD.replace("6.0,0.6", "six,0.6")))
     assert "\n" not in message
     assert re.search(r"row \d+, column '\w+'", message)
+
+
+# -- other tools' records: brightwind 2.7.0's demo data (MIT, see sb3_wsis/data/LICENSE-brightwind.txt)
+DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
+LIDAR = DATA / "brightwind_floating_lidar.csv"  # Timestamp,Spd_40m,Dir_40m,Spd_50m,Dir_50m (10 min)
+MERRA = DATA / "brightwind_merra2_hourly.csv"  # DateTime,WS50m_m/s,WD50m_deg,T2M_degC,PS_hPa (1 h)
+
+
+def test_other_tools_header_names_are_recognised():
+    from sb3_wsis.data.user_csv import recognise
+
+    assert recognise(["DateTime", "WS50m_m/s", "WD50m_deg", "T2M_degC", "PS_hPa"]) == {
+        "timestamp": [0],
+        "speed": [1],
+        "direction": [2],
+    }
+    logger = ["Timestamp", "Spd_80mN", "Spd_80mNStd", "Spd_80mNMax", "Dir_78mS", "Dir_78mSStd", "T2m"]
+    assert recognise(logger) == {"timestamp": [0], "speed": [1], "speed_std": [2], "direction": [4]}
+    assert recognise(["Date/Time", "Mean wind speed", "Wind direction"]) == {
+        "timestamp": [0],
+        "speed": [1],
+        "direction": [2],
+    }
+    frame = load_user_csv(MERRA)
+    assert (frame["speed"].iloc[0], frame["direction"].iloc[0]) == (13.40, 198.0)  # the file's first row
+    assert frame["direction"].between(0, 360).all() and len(frame) == 240
+
+
+def test_several_heights_need_a_column_map():
+    with pytest.raises(
+        DataError, match=r"'Spd_40m', 'Spd_50m' could each be the speed column.*speed=Spd_40m"
+    ):
+        load_user_csv(LIDAR)
+    frame = load_user_csv(LIDAR, "speed=Spd_50m,direction=Dir_50m")
+    raw = pd.read_csv(LIDAR)
+    np.testing.assert_array_equal(frame["speed"].to_numpy(), raw["Spd_50m"].to_numpy())
+    np.testing.assert_array_equal(frame["direction"].to_numpy(), raw["Dir_50m"].to_numpy())
+    with pytest.raises(DataError, match="names 'Spd_60m' for the speed column, but the header has no such"):
+        load_user_csv(LIDAR, "speed=Spd_60m")
+    with pytest.raises(DataError, match="unknown column gust; allowed: timestamp, speed, speed_std"):
+        load_user_csv(LIDAR, "gust=Spd_50m")
+    with pytest.raises(DataError, match="'speed' is not column=header"):
+        load_user_csv(LIDAR, "speed")
+
+
+def test_an_hourly_reanalysis_plays_with_the_measured_direction():
+    from sb3_wsis.envs.config import load_config
+    from sb3_wsis.envs.days import DaySource
+
+    # Reanalysis rounds directions to whole degrees: two equal hours are not a stuck vane.
+    cfg = load_config("realistic")
+    assert cfg.data.direction == "measured"
+    with pytest.warns(UserWarning, match="turbulence intensity 0.133"):
+        days = DaySource(cfg, str(MERRA)).fixed_days()
+    assert len(days) == 10 and all(np.isfinite(d.direction).all() for d in days)
+
+
+def test_days_of_a_csv_and_the_config_key(capsys):
+    from sb3_wsis.cli import main
+    from sb3_wsis.data.days import resolve_days
+    from sb3_wsis.envs.config import load_config
+
+    cfg = load_config("realistic", {"data.columns": "speed=Spd_50m,direction=Dir_50m"})
+    (day,) = resolve_days(f"{LIDAR}:2012-10-25", cfg.data)
+    assert day.name == "2012-10-25" and len(day.speed) == 1440
+    with pytest.raises(DataError, match="2012-10-24"):
+        resolve_days(f"{LIDAR}:2012-10-24", cfg.data)
+    with pytest.raises(UserError, match=r"data\.columns: unknown column gust"):
+        load_config("realistic", {"data.columns": "gust=Spd_50m"})
+    assert main(["demo", "--days", f"{LIDAR}:2012-10-25"]) == 2  # the heights are ambiguous
+    assert "choose one with data.columns" in capsys.readouterr().err

@@ -39,7 +39,9 @@ they run (the counts are those of the shipped record, ``docs/data.md`` gives the
    speed) is the day's median turbulence intensity (std / speed over the day's records above
    :data:`CALM_SPEED`) times the speed; a day without such records uses the frame's median, a frame
    without any standard deviation :data:`DEFAULT_TURBULENCE_INTENSITY`.
-8. **Direction.** A vane that reads the identical direction for at least one hour while the median
+8. **Direction.** A vane that reads the identical direction for at least one hour (and at least
+   :data:`STUCK_MIN_RECORDS` records, so that an hourly record's repeated whole degrees are not
+   a failure; the same rule holds for stuck cups) while the median
    speed over that hour exceeds :data:`CALM_SPEED` is stuck (the vane does not move in a calm, so
    calm runs are kept): 15,043 records, nearly all the vane failure from 2017-08-11 02:10 to the
    end of the record. Missing directions are filled by circular interpolation (unwrapped, the
@@ -82,6 +84,9 @@ MAX_SPEED_STD = 10.0
 CALM_SPEED = 1.0
 #: A value repeated identically for this long is a stuck sensor, minutes.
 STUCK_MINUTES = 60
+#: ... and for at least this many records: a coarse record repeats a value by chance (hourly
+#: reanalysis gives whole degrees, so two equal hours are common), ten-minute data is unchanged.
+STUCK_MIN_RECORDS = 6
 #: The primary/backup ratio is measured where both read at least this, m/s (above cut-in).
 RATIO_MIN_SPEED = 3.0
 #: Fewest primary/backup pairs needed to trust the measured ratio.
@@ -349,7 +354,7 @@ def clean_record(
     grid = _full_grid(index, interval)
     raw = frame.set_axis(index).reindex(grid)
     absent = ~grid.isin(index)
-    stuck_records = max(STUCK_MINUTES // interval, 2)
+    stuck_records = max(STUCK_MINUTES // interval, STUCK_MIN_RECORDS)
     counts: dict[str, int] = {"grid slots": len(grid), "slots without a row": int(absent.sum())}
 
     speed = _column(raw, "speed")

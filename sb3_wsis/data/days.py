@@ -312,11 +312,20 @@ def _looks_like_path(spec: str, names: set[str]) -> bool:
     )
 
 
+def _csv_and_dates(spec: str) -> tuple[str, list[dt.date] | None]:
+    """``file.csv:2016-03-01,2016-03-02`` as the file and its days (``None``: no days given)."""
+    path, sep, tail = spec.rpartition(":")
+    tokens = [t.strip() for t in tail.split(",")]
+    if not sep or not path or not all(_ISO_DATE.match(t) for t in tokens):
+        return spec, None
+    return path, [_as_date(t) for t in tokens]
+
+
 def _allowed(cat: DayCatalog) -> str:
     return (
         f"allowed: {', '.join(SET_NAMES)}, the test days {', '.join(cat.test_days)}, dates YYYY-MM-DD of "
         f"valid days between {cat.record.first_date.isoformat()} and {cat.record.last_date.isoformat()} "
-        f"(comma-separated), or the path of a CSV file"
+        f"(comma-separated), or the path of a CSV file (all its valid days, or some: file.csv:YYYY-MM-DD,...)"
     )
 
 
@@ -361,8 +370,9 @@ def resolve_days(
     ``spec`` is ``test`` (the four test days, named ``low`` .. ``high``), ``validation``, ``train``,
     a comma-separated list of test-day names and ISO dates (``low,2016-05-01``), or the path of a
     user's CSV (:func:`~sb3_wsis.data.user_csv.load_user_csv`): every valid day of the file becomes
-    a day named by its date; a one-minute file is used as is. With ``ar1`` turbulence each day's
-    generator is :func:`day_seed` of the base seed and its date.
+    a day named by its date (``file.csv:2016-03-01,2016-03-02``: those days only); a one-minute
+    file is used as is. The settings' ``columns`` (``data.columns``) say which header is which.
+    With ``ar1`` turbulence each day's generator is :func:`day_seed` of the base seed and its date.
 
     :param spec: the specification
     :param settings: an object with ``interpolation``, ``turbulence``, ``rho``, ``sigma_ratio`` and
@@ -391,8 +401,16 @@ def resolve_days(
         require_direction = getattr(settings, "direction", "fixed") == "measured"
     text = str(spec).strip()
     names = {*SET_NAMES, *TEST_PERCENTILES}
-    if _looks_like_path(text, names):
-        cat = user_catalog(text)
+    columns = getattr(settings, "columns", "") or None
+    path, dates = _csv_and_dates(text)
+    if dates is not None and _looks_like_path(path, names):
+        cat = user_catalog(path, columns)
+        pairs = []
+        for day in dates:
+            cat.record.require_valid(day, source=cat.source)
+            pairs.append((day.isoformat(), day))
+    elif _looks_like_path(text, names):
+        cat = user_catalog(text, columns)
         pairs = [(d.isoformat(), d) for d in cat.valid_dates]
     else:
         cat = day_catalog if day_catalog is not None else catalog()
@@ -413,14 +431,16 @@ def _setting(explicit: object, settings: object, attribute: str, default: object
     return explicit if explicit is not None else getattr(settings, attribute, default)
 
 
-def user_catalog(path: str | Path) -> DayCatalog:
+def user_catalog(path: str | Path, columns: str | None = None) -> DayCatalog:
     """A user's CSV loaded and cleaned, as a catalog without test/validation/train split.
 
     :param path: the CSV file
+    :param columns: which header is which column (``data.columns``,
+        :func:`~sb3_wsis.data.user_csv.parse_columns`)
     :return: a catalog whose ``valid_dates`` are the file's usable days (its sets are empty)
     :raises DataError: a malformed file, or a file without a single valid day
     """
-    frame = load_user_csv(path)
+    frame = load_user_csv(path, columns)
     record = clean_record(frame)
     label = f"user CSV {Path(path).name}"
     if not record.valid_dates:

@@ -13,6 +13,13 @@ mean wind direction, degrees in [0, 360]  ``direction``, ``wind_direction``, ``d
 electricity price, $/MWh, >= 0            ``price``                                  no
 ========================================  =========================================  =========
 
+Other tools name their columns by quantity, height and boom (brightwind's and data loggers'
+``Spd_80mN``, ``Dir_78mS``, ``Spd_80mNStd``; WindPRO/WAsP exports' ``Mean wind speed``,
+``Wind direction``); :func:`recognise` maps a header to these columns by those patterns when no
+exact name is there, and refuses when several columns could be one quantity (several heights),
+naming them. ``columns`` (config key ``data.columns``, ``speed=Spd_50m,direction=Dir_50m``) says
+which header is which, whatever the names.
+
 Timestamps are ISO 8601 (``2016-01-09 15:30``, ``2016-01-09T15:30:00``); ones with a UTC offset
 are converted to UTC. They must increase strictly with a regular interval of 1, 2, 5, 10, 15, 30
 or 60 minutes (inferred from the median spacing); gaps of whole intervals are allowed and left to
@@ -26,21 +33,34 @@ from __future__ import annotations
 import csv
 import gzip
 import io
+import re
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from sb3_wsis.common.csv_columns import HEADER_NAMES, parse_columns
 from sb3_wsis.data.cleaning import ALLOWED_INTERVALS_MINUTES
 from sb3_wsis.errors import DataError
 
-#: Canonical column -> accepted header names (lower case).
-HEADER_NAMES: dict[str, tuple[str, ...]] = {
-    "timestamp": ("timestamp", "time", "datetime"),
-    "speed": ("speed", "wind_speed", "ws"),
-    "speed_std": ("std", "speed_std", "sd"),
-    "direction": ("direction", "wind_direction", "dir"),
-    "price": ("price",),
+#: Patterns of other tools' header names per column (lower case, full match): a quantity, then
+#: optionally a height (``80m``, ``_80``) and a boom or sensor tag (``N``, ``S``, ``A``); the
+#: standard deviation adds ``std``/``sd``/``stdev``.
+_QUANTITY = {
+    "timestamp": r"(date[ _/]?time|time[ _]?stamp|date)",
+    "speed": r"(spd|ws|wspd|mean[ _]wind[ _]speed|wind[ _]speed|windspeed|speed)",
+    "direction": r"(dir|wd|wdir|wind[ _]direction|winddirection|direction)",
+}
+_SUFFIX = r"([ _]?\d+(\.\d+)?[ _]?m?)?([ _]?[a-z]{1,3}\d?)??([ _]?(m/s|ms|deg|degrees|°))?"
+_STD = r"[ _]?(std|sd|stdev|std[ _]?dev)"
+#: A statistic of a quantity rather than its mean (a standard deviation, a minimum, a maximum).
+_STATISTIC = re.compile(r".*[a-z0-9 _](std|sd|stdev|std[ _]?dev|min|max)")
+_PATTERNS = {
+    "timestamp": re.compile(_QUANTITY["timestamp"]),
+    "speed": re.compile(_QUANTITY["speed"] + _SUFFIX),
+    "speed_std": re.compile(_QUANTITY["speed"] + _SUFFIX + _STD),
+    "direction": re.compile(_QUANTITY["direction"] + _SUFFIX),
 }
 #: Cell contents read as a missing value (lower case, after stripping spaces).
 MISSING_TOKENS = frozenset({"", "nan", "na", "n/a"})
@@ -65,17 +85,60 @@ def _read_text(path: Path) -> str:
         raise DataError(f"{path}: is not a UTF-8 text CSV file") from None
 
 
-def _map_header(path: Path, header: list[str]) -> dict[str, int]:
-    """Canonical column -> position in the row, checking required and ambiguous columns."""
+def recognise(header: list[str]) -> dict[str, list[int]]:
+    """Positions of the columns other tools' names suggest for each quantity (see the module
+    docstring), for the quantities without an exact name."""
+    names = [h.strip().lower() for h in header]
+    out: dict[str, list[int]] = {}
+    for canonical, pattern in _PATTERNS.items():
+        hits = [i for i, n in enumerate(names) if pattern.fullmatch(n)]
+        if canonical != "speed_std":
+            # A standard deviation (or a min/max) column is not the quantity itself.
+            hits = [i for i in hits if not _STATISTIC.fullmatch(names[i])]
+        if hits:
+            out[canonical] = hits
+    return out
+
+
+def _map_header(path: Path, header: list[str], columns: Mapping[str, str] | None = None) -> dict[str, int]:
+    """Canonical column -> position in the row, checking required and ambiguous columns.
+
+    ``columns`` names headers explicitly; otherwise the accepted names, then the recognised
+    patterns of other tools (:func:`recognise`), each refusing ambiguity.
+    """
     names = [h.strip().lower() for h in header]
     found: dict[str, int] = {}
+    for canonical, given in (columns or {}).items():
+        matches = [i for i, n in enumerate(names) if n == given.strip().lower()]
+        if not matches:
+            raise DataError(
+                f"{path}: row 1: data.columns names '{given}' for the {canonical} column, but the header "
+                f"has no such column; it has {[h.strip() for h in header]}"
+            )
+        found[canonical] = matches[0]
     for canonical, accepted in HEADER_NAMES.items():
+        if canonical in found:
+            continue
         positions = [i for i, n in enumerate(names) if n in accepted]
         if len(positions) > 1:
             both = " and ".join(f"'{header[i].strip()}'" for i in positions)
             raise DataError(f"{path}: row 1: columns {both} both name the {canonical} column; keep one")
         if positions:
             found[canonical] = positions[0]
+    taken = set(found.values())
+    for canonical, positions in recognise(header).items():
+        free = [i for i in positions if i not in taken]
+        if canonical in found or not free:
+            continue
+        if len(free) > 1:
+            listed = ", ".join(f"'{header[i].strip()}'" for i in free)
+            example = f"{canonical}={header[free[0]].strip()}"
+            raise DataError(
+                f"{path}: row 1: columns {listed} could each be the {canonical} column (several "
+                f"heights or sensors); choose one with data.columns, e.g. {example}"
+            )
+        found[canonical] = free[0]
+        taken.add(free[0])
     for required in ("timestamp", "speed"):
         if required not in found:
             hint = ""
@@ -83,7 +146,8 @@ def _map_header(path: Path, header: list[str]) -> dict[str, int]:
                 hint = " (the file does not seem to be comma-separated)"
             raise DataError(
                 f"{path}: row 1: no {required} column{hint}; the header must name one of "
-                f"{', '.join(HEADER_NAMES[required])} (case-insensitive), found {header}"
+                f"{', '.join(HEADER_NAMES[required])} (case-insensitive), found {header}; "
+                f"or say which column it is with data.columns, e.g. {required}=<header>"
             )
     return found
 
@@ -161,10 +225,11 @@ def _numbers(path: Path, cells: list[str], rows: np.ndarray, canonical: str, col
     return values
 
 
-def load_user_csv(path: str | Path) -> pd.DataFrame:
+def load_user_csv(path: str | Path, columns: str | Mapping[str, str] | None = None) -> pd.DataFrame:
     """Read a user's wind record (see :mod:`sb3_wsis.data.user_csv` for the format).
 
     :param path: the CSV file (``.csv`` or gzip-compressed ``.csv.gz``)
+    :param columns: which header is which column (:func:`parse_columns`), for other names
     :return: a raw frame like :func:`sb3_wsis.data.record.load_met_mast`'s: index ``timestamp``
         (period starts), float columns ``speed`` (m/s), ``speed_std`` (m/s, NaN when absent),
         ``direction`` (degrees, NaN when absent) and ``price`` ($/MWh) when the file has one;
@@ -184,7 +249,7 @@ def load_user_csv(path: str | Path) -> pd.DataFrame:
     header_row, header = numbered[0]
     if header_row != 1:
         raise DataError(f"{path}: row 1 is empty; the first row must be the header")
-    columns = _map_header(path, header)
+    columns = _map_header(path, header, parse_columns(columns))
     data = numbered[1:]
     if not data:
         raise DataError(f"{path}: has a header but no data rows")

@@ -25,8 +25,9 @@ from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 import yaml
 
+from sb3_wsis.common.csv_columns import parse_columns
 from sb3_wsis.common.yaml_io import brief, load_yaml_file
-from sb3_wsis.errors import ConfigError
+from sb3_wsis.errors import ConfigError, DataError
 
 #: Length of one simulation step in hours (one minute).
 DT_HOURS = 1.0 / 60.0
@@ -398,6 +399,8 @@ class DataConfig(_Section):
     :param fixed_direction: the direction (deg) used when ``direction=fixed``.
     :param seed: base seed of the evaluation days' turbulence: every controller sees the same
         test day.
+    :param columns: which header of a user's CSV is which column, ``speed=Spd_50m,direction=Dir_50m``
+        (columns ``timestamp``, ``speed``, ``speed_std``, ``direction``, ``price``; empty: by name).
     """
 
     interpolation: Literal["linear", "mean_preserving"] = "linear"
@@ -407,8 +410,13 @@ class DataConfig(_Section):
     direction: Literal["measured", "fixed"] = "fixed"
     fixed_direction: float = 270.0
     seed: int = 0
+    columns: str = ""
 
     def validate(self, prefix: str) -> None:
+        try:
+            parse_columns(self.columns, f"{prefix}.columns")
+        except DataError as exc:
+            raise ConfigError(str(exc)) from None
         _check(0 <= self.rho < 1, f"{prefix}.rho", "in [0, 1)", self.rho)
         _check(0 <= self.sigma_ratio <= 2, f"{prefix}.sigma_ratio", "in [0, 2]", self.sigma_ratio)
         _check(
