@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -272,6 +273,17 @@ def main(argv: list[str] | None = None) -> int:
     :param argv: arguments (default ``sys.argv[1:]``).
     :return: the exit status.
     """
+    with warnings.catch_warnings():
+        # A warning for a user is one line naming what and how to change it, not a source line.
+        warnings.showwarning = _one_line_warning
+        return _run(argv)
+
+
+def _one_line_warning(message: Warning | str, category: type[Warning], *_: object, **__: object) -> None:
+    err_console.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False, soft_wrap=True)
+
+
+def _run(argv: list[str] | None) -> int:
     try:
         app(args=argv, prog_name="wsis")
     except UserError as exc:

@@ -304,3 +304,14 @@ def test_days_of_a_csv_and_the_config_key(capsys):
         load_config("realistic", {"data.columns": "gust=Spd_50m"})
     assert main(["demo", "--days", f"{LIDAR}:2012-10-25"]) == 2  # the heights are ambiguous
     assert "choose one with data.columns" in capsys.readouterr().err
+
+
+def test_the_command_line_prints_a_warning_as_one_line(capsys, tmp_path):
+    from sb3_wsis.cli import main
+
+    out = tmp_path / "eval"
+    argv = ["eval", "--controller", "no-battery", "--days", f"{MERRA}:2016-03-02", "--baselines", "none"]
+    assert main([*argv, "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: the wind record has no usable standard deviation" in " ".join(err.split())
+    assert "np.where" not in err  # not the source line that warned
