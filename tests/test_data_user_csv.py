@@ -258,7 +258,7 @@ def test_other_tools_header_names_are_recognised():
     }
     frame = load_user_csv(MERRA)
     assert (frame["speed"].iloc[0], frame["direction"].iloc[0]) == (13.40, 198.0)  # the file's first row
-    assert frame["direction"].between(0, 360).all() and len(frame) == 240
+    assert frame["direction"].between(0, 360).all() and len(frame) == 960
 
 
 def test_several_heights_need_a_column_map():
@@ -287,7 +287,7 @@ def test_an_hourly_reanalysis_plays_with_the_measured_direction():
     assert cfg.data.direction == "measured"
     with pytest.warns(UserWarning, match="turbulence intensity 0.133"):
         days = DaySource(cfg, str(MERRA)).fixed_days()
-    assert len(days) == 10 and all(np.isfinite(d.direction).all() for d in days)
+    assert len(days) == 40 and all(np.isfinite(d.direction).all() for d in days)
 
 
 def test_days_of_a_csv_and_the_config_key(capsys):
@@ -315,3 +315,53 @@ def test_the_command_line_prints_a_warning_as_one_line(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "warning: the wind record has no usable standard deviation" in " ".join(err.split())
     assert "np.where" not in err  # not the source line that warned
+
+
+def test_a_users_record_is_split_and_trained_on_through_the_command_line(tmp_path, capsys):
+    import json
+
+    from sb3_wsis.cli import main
+    from sb3_wsis.data.days import catalog_of
+    from sb3_wsis.envs.config import load_config
+    from sb3_wsis.envs.days import DaySource
+
+    cat = catalog_of(MERRA)
+    assert len(cat.test_days) == 4 and len(cat.validation_days) == 6 and cat.train_days
+    assert set(cat.train_days).isdisjoint({*cat.test_days.values(), *cat.validation_days})
+    cfg = load_config("realistic", {"data.record": str(MERRA)})
+    # The training pool draws fresh turbulence per episode, fixed days are the same every time.
+    train = DaySource(cfg, "train")
+    rng = np.random.default_rng(0)
+    first, _ = train.draw(rng, {"start": 0})
+    second, _ = train.draw(np.random.default_rng(1), {"start": 0})
+    assert first.source.startswith("user CSV") and len(train) == len(cat.train_days_with_direction)
+    assert not (first.name == second.name and np.array_equal(first.speed, second.speed))
+    assert [d.name for d in DaySource(cfg, "test").fixed_days()] == [
+        "low",
+        "moderate-1",
+        "moderate-2",
+        "high",
+    ]
+    zoo = tmp_path / "pama_ddpg.yml"
+    zoo.write_text(
+        "default:\n  algo: pama_ddpg\n  policy: CentralisedCriticPolicy\n  n_timesteps: 120\n"
+        "  learning_starts: 60\n  batch_size: 16\n  policy_kwargs: {net_arch: [16, 16]}\n"
+        "  lower: {omega_f: 0.1}\n  eval_freq: 120\n  n_eval_episodes: 1\n"
+        f"  env_kwargs: {{config_overrides: {{data.record: '{MERRA}', episode.minutes: 60}}}}\n"
+    )
+    logs = tmp_path / "logs"
+    assert main(["train", "-c", str(zoo), "--log-folder", str(logs), "--no-progress"]) == 0
+    (run,) = (logs / "pama_ddpg").iterdir()
+    assert str(MERRA) in (run / "sb3_wsis-WSISLower-v0" / "wsis_config.yml").read_text()
+    out = tmp_path / "eval"
+    assert (
+        main(["eval", "--policy", str(run), "--days", "test", "--baselines", "none", "--out", str(out)]) == 0
+    )
+    assert json.loads((out / "run.json").read_text())["days"] == list(cat.test_days)
+    # A record too short to split is one message.
+    short = tmp_path / "short.csv"
+    short.write_text("\n".join(MERRA.read_text().splitlines()[: 24 * 5 + 1]) + "\n")
+    config = tmp_path / "short.yml"
+    config.write_text(f"preset: realistic\ndata: {{record: '{short}'}}\n")
+    assert main(["demo", "--days", "test", "-c", str(config)]) == 2
+    assert "has 5 valid days; splitting it needs at least 10" in " ".join(capsys.readouterr().err.split())

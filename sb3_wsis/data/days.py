@@ -187,6 +187,31 @@ def catalog() -> DayCatalog:
     return DayCatalog.from_record(cached_cleaned_met_mast())
 
 
+def catalog_of(record: str | Path = "", columns: str = "") -> DayCatalog:
+    """The day catalog of the config's wind record (``data.record``): the shipped one, or a
+    user's CSV split into test, validation and training days by the same rule.
+
+    :param record: the CSV path (empty: the shipped record)
+    :param columns: which header is which column (``data.columns``)
+    :raises DataError: a malformed CSV, or fewer valid days than the split needs
+    """
+    if not str(record):
+        return catalog()
+    path = Path(record).resolve()
+    try:
+        stamp = path.stat().st_mtime_ns
+    except OSError:
+        raise DataError(f"data.record: {record}: no such file") from None
+    return _user_split(str(path), stamp, columns)
+
+
+@functools.lru_cache(maxsize=4)
+def _user_split(path: str, stamp: int, columns: str) -> DayCatalog:
+    # Keyed by the file's modification time too: an edited file is read again.
+    record = clean_record(load_user_csv(path, columns or None))
+    return DayCatalog.from_record(record, source=f"user CSV {Path(path).name}")
+
+
 def day_seed(base_seed: int, date: dt.date | str) -> np.random.Generator:
     """The turbulence generator of one evaluation day.
 
@@ -413,7 +438,10 @@ def resolve_days(
         cat = user_catalog(text, columns)
         pairs = [(d.isoformat(), d) for d in cat.valid_dates]
     else:
-        cat = day_catalog if day_catalog is not None else catalog()
+        if day_catalog is not None:
+            cat = day_catalog
+        else:
+            cat = catalog_of(getattr(settings, "record", ""), getattr(settings, "columns", ""))
         if not text:
             raise DataError(f"no days given; {_allowed(cat)}")
         pairs = _named_dates(text, cat)

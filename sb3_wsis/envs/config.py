@@ -401,6 +401,9 @@ class DataConfig(_Section):
         test day.
     :param columns: which header of a user's CSV is which column, ``speed=Spd_50m,direction=Dir_50m``
         (columns ``timestamp``, ``speed``, ``speed_std``, ``direction``, ``price``; empty: by name).
+    :param record: a user's wind CSV that replaces the shipped record (empty: the shipped one):
+        its valid days are split into test, validation and training days by the shipped record's
+        rule, so ``train``, ``validation``, ``test`` and dates name its days (docs/data.md).
     """
 
     interpolation: Literal["linear", "mean_preserving"] = "linear"
@@ -411,6 +414,7 @@ class DataConfig(_Section):
     fixed_direction: float = 270.0
     seed: int = 0
     columns: str = ""
+    record: str = ""
 
     def validate(self, prefix: str) -> None:
         try:

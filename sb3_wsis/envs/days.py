@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_wsis.data.days import WindDay, build_day, catalog, resolve_days
+from sb3_wsis.data.days import WindDay, build_day, catalog_of, resolve_days
 from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.plant import WindSeries
 from sb3_wsis.errors import DataError
@@ -64,7 +64,7 @@ class DaySource:
         self._days: list[WindDay] = []
         if self.training:
             # With the measured direction, days of the failed vane cannot be played.
-            cat = catalog()
+            cat = catalog_of(config.data.record, config.data.columns)
             measured = config.data.direction == "measured"
             self._pool = list(cat.train_days_with_direction if measured else cat.train_days)
             if not self._pool:
@@ -111,7 +111,7 @@ class DaySource:
             date = self._pool[int(rng.integers(len(self._pool)))]
             data = self.config.data
             day = build_day(
-                catalog(),
+                catalog_of(self.config.data.record, self.config.data.columns),
                 date,
                 method=data.interpolation,
                 turbulence=data.turbulence,

@@ -541,7 +541,8 @@ def _parse_run(entry: Mapping[str, Any], kind: str, base: Path | None) -> dict[s
     for key in env_kwargs:
         if key not in ("config", "config_overrides"):
             why = (
-                " (training always plays the training pool; evaluation the validation days)"
+                " (training plays the record's training pool and validates on its validation days; "
+                "to train on your own wind CSV set env_kwargs.config_overrides.data.record: FILE.csv)"
                 if key == "days"
                 else ""
             )
