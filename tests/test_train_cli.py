@@ -134,7 +134,7 @@ def test_config_errors_are_one_clear_message(tmp_path: Path) -> None:
     bad("default: {algo: ddpg, normalize: true}", "not supported")
     bad("default: {algo: pama_ddpg, policy: CentralisedCriticPolicy}", "omega_f > 0")
     bad("default: {algo: ma_ddpg, policy: CentralisedCriticPolicy, lower: {omega_f: 1}}", "no physics term")
-    bad("default: {algo: ddpg, env_kwargs: {days: test}}", "training always plays the training pool")
+    bad("default: {algo: ddpg, env_kwargs: {days: test}}", "set env_kwargs.config_overrides.data.record")
     bad("default: {algo: ddpg, batch_size: -3}", "batch_size")
     bad("default: {algo: ddpg, env_kwargs: {config_overrides: {battery.nope: 1}}}", "battery.nope")
     bad("default: {algo: nope}", "algo")
