@@ -37,3 +37,14 @@ def test_interval_brackets_the_mean_and_is_reproducible(values: list[float]) -> 
     assert min(values) - 1e-9 <= e.low and e.high <= max(values) + 1e-9
     assert bootstrap_mean(values, resamples=500) == e
     assert e.mean == pytest.approx(float(np.mean(values)))
+
+
+def test_the_interval_is_the_hand_written_percentile_bootstrap() -> None:
+    # What bootstrap_mean computed before it called scipy.stats.bootstrap, on the same draws.
+    values = np.array([0.939, 0.941, 0.937, 0.940, 0.938])
+    rng = np.random.default_rng(0)
+    means = values[rng.integers(0, values.size, size=(10_000, values.size))].mean(axis=1)
+    low, high = np.quantile(means, [0.025, 0.975])
+    got = bootstrap_mean(values)
+    assert (got.low, got.high) == pytest.approx((low, high), abs=1e-15)
+    assert bootstrap_mean([2.0, 2.0, 2.0]) == (2.0, 2.0, 2.0, 3)

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
+import scipy.stats
 
 
 class Estimate(NamedTuple):
@@ -32,7 +33,7 @@ class Estimate(NamedTuple):
 def bootstrap_mean(
     values: Sequence[float], confidence: float = 0.95, resamples: int = 10_000, seed: int = 0
 ) -> Estimate:
-    """Mean and percentile-bootstrap interval of ``values``.
+    """Mean and percentile-bootstrap interval of ``values`` (``scipy.stats.bootstrap``).
 
     With few runs (5 seeds) the percentile bootstrap is a little narrow; it is what the field
     reports (e.g. rliable, Agarwal et al. 2021), and the seed count is printed beside it.
@@ -48,8 +49,15 @@ def bootstrap_mean(
     mean = float(x.mean())
     if x.size == 1:
         return Estimate(mean, mean, mean, 1)
-    rng = np.random.default_rng(seed)
-    means = x[rng.integers(0, x.size, size=(resamples, x.size))].mean(axis=1)
-    alpha = (1.0 - confidence) / 2.0
-    low, high = np.quantile(means, [alpha, 1.0 - alpha])
+    if np.all(x == x[0]):
+        return Estimate(mean, mean, mean, int(x.size))  # scipy warns on a degenerate sample
+    result = scipy.stats.bootstrap(
+        (x,),
+        np.mean,
+        confidence_level=confidence,
+        n_resamples=resamples,
+        method="percentile",
+        rng=np.random.default_rng(seed),
+    )
+    low, high = result.confidence_interval
     return Estimate(mean, float(low), float(high), int(x.size))
