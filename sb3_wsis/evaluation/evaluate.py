@@ -27,6 +27,7 @@ from typing import Any
 
 import pandas as pd
 
+from sb3_wsis.common.versions import versions
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.config import WSISConfig, dump_config
@@ -125,12 +126,6 @@ def run_info(
     evaluation: Evaluation, days: Iterable[str], argv: Sequence[str] | None = None
 ) -> dict[str, Any]:
     """The content of ``run.json``."""
-    import gymnasium
-    import numpy
-    import scipy
-
-    from sb3_wsis import __version__
-
     return {
         "controller": evaluation.name,
         "preset": evaluation.config.name,
@@ -138,13 +133,7 @@ def run_info(
         "baselines": sorted(evaluation.baselines),
         "command": list(argv if argv is not None else sys.argv),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
-        "versions": {
-            "sb3_wsis": __version__,
-            "python": platform.python_version(),
-            "numpy": numpy.__version__,
-            "scipy": scipy.__version__,
-            "gymnasium": gymnasium.__version__,
-        },
+        "versions": versions(("sb3_wsis", "python", "numpy", "scipy", "gymnasium")),
         "machine": f"{platform.system()} {platform.machine()}",
     }
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import io
 import json
-import platform
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -44,8 +43,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import stable_baselines3
-import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.torch_layers import FlattenExtractor
@@ -54,6 +51,7 @@ from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 
 from sb3_wsis.common.io import atomic_write
+from sb3_wsis.common.versions import versions as package_versions
 from sb3_wsis.controllers.base import BaseController, Team
 from sb3_wsis.controllers.learned import PolicyController, expected_shapes
 from sb3_wsis.controllers.residual import ResidualController, ResidualSpec
@@ -96,16 +94,7 @@ ACTIVATIONS: dict[str, type[nn.Module]] = {
 # -- manifest ----------------------------------------------------------------------------------
 def versions() -> dict[str, str]:
     """Versions of what produced a policy."""
-    import sb3_wsis
-
-    return {
-        "sb3_wsis": sb3_wsis.__version__,
-        "stable_baselines3": stable_baselines3.__version__,
-        "torch": th.__version__,
-        "gymnasium": gym.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-    }
+    return package_versions(("sb3_wsis", "stable_baselines3", "torch", "gymnasium", "numpy", "python"))
 
 
 def space_to_dict(space: gym.Space) -> dict[str, Any]:

@@ -107,24 +107,11 @@ def environment() -> dict[str, str]:
     """Machine and package versions for the report."""
     import platform
 
-    import gymnasium
-    import numpy
-    import scipy
-    import stable_baselines3
-    import torch
+    from sb3_wsis.common.versions import versions
 
-    from sb3_wsis import __version__
-
-    return {
-        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores",
-        "python": platform.python_version(),
-        "sb3_wsis": __version__,
-        "stable_baselines3": stable_baselines3.__version__,
-        "torch": torch.__version__,
-        "gymnasium": gymnasium.__version__,
-        "numpy": numpy.__version__,
-        "scipy": scipy.__version__,
-    }
+    packages = ("python", "sb3_wsis", "stable_baselines3", "torch", "gymnasium", "numpy", "scipy")
+    machine = f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores"
+    return {"machine": machine, **versions(packages)}
 
 
 def settings_for(
