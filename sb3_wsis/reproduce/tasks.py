@@ -81,7 +81,7 @@ def train_agent(
         # A SIGTERM (a pool shutting down, a scheduler's kill) stops a training cleanly with a
         # checkpoint; the job must not count as done, so the next run resumes it.
         raise RuntimeError(f"training stopped at {latest.name} before its budget; rerun to resume it")
-    checkpoints = sorted((run / "checkpoints").glob("step_*"), key=lambda p: int(p.name.split("_")[-1]))
+    checkpoints = CheckpointStore(run / "checkpoints").all()
     return {
         "run": str(run.relative_to(out_dir)),
         "checkpoints": [str(p.relative_to(out_dir)) for p in checkpoints],
