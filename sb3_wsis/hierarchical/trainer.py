@@ -28,9 +28,7 @@ training). The upper reward is the only number computed here from the records, a
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import random
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import replace
@@ -38,14 +36,12 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
-import torch as th
 from gymnasium import spaces
 from numpy.typing import NDArray
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.monitor import ResultsWriter
 
-from sb3_wsis.common.io import atomic_write_json
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level, Team
 from sb3_wsis.controllers.learned import PolicyController
 from sb3_wsis.controllers.residual import Residual, ResidualController
@@ -53,13 +49,11 @@ from sb3_wsis.envs.base import ConfigLike, resolve_config
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.envs.spaces import LOWER_OBS
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, build_agent
+from sb3_wsis.hierarchical.base_trainer import BaseTrainer, log_formats, set_rng_state
 from sb3_wsis.hierarchical.checkpoints import (
-    TRAINER_STATE,
-    CheckpointStore,
     keep_monitor_rows,
     read_trainer_state,
 )
-from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator
 from sb3_wsis.hierarchical.manual import (
     UpdateGate,
     finish_episode,
@@ -131,37 +125,7 @@ class BilevelTrainingEnv(WSISLowerEnv):
         return super().lower_reward(record)
 
 
-def _log_formats(verbose: int) -> list[str]:
-    formats = ["csv"]
-    # SB3's TensorBoard writer needs the tensorboard package; CSV alone otherwise.
-    if importlib.util.find_spec("tensorboard") is not None:
-        formats.append("tensorboard")
-    if verbose > 0:
-        formats.append("stdout")
-    return formats
-
-
-def rng_state() -> dict[str, Any]:
-    """The global generators SB3 uses (replay sampling, torch init and target noise) as JSON."""
-    np_state = np.random.get_state()  # noqa: NPY002  (SB3's replay sampling uses the legacy one)
-    return {
-        "numpy": [np_state[0], np_state[1].tolist(), *np_state[2:]],
-        "torch": th.get_rng_state().tolist(),
-        "python": [random.getstate()[0], list(random.getstate()[1]), random.getstate()[2]],
-    }
-
-
-def set_rng_state(state: Mapping[str, Any]) -> None:
-    """Restore :func:`rng_state`'s output."""
-    kind, keys, pos, has_gauss, cached = state["numpy"]
-    legacy = (kind, np.asarray(keys, dtype=np.uint32), pos, has_gauss, cached)
-    np.random.set_state(legacy)  # noqa: NPY002
-    th.set_rng_state(th.tensor(state["torch"], dtype=th.uint8))
-    version, internal, gauss = state["python"]
-    random.setstate((version, tuple(internal), gauss))
-
-
-class BilevelTrainer:
+class BilevelTrainer(BaseTrainer):
     """Trains the upper (farm) and lower (battery) agents together, Algorithm 1.
 
     :param config: the system config (preset name, YAML path, mapping or :class:`WSISConfig`).
@@ -208,17 +172,21 @@ class BilevelTrainer:
         eval_at_start: bool = False,
         models: tuple[PINNDDPG, PINNDDPG] | None = None,
     ) -> None:
-        self.config = resolve_config(config, config_overrides)
-        self.eval_at_start = bool(eval_at_start)
-        self.algo = algo
-        self.seed = int(seed)
+        super().__init__(
+            resolve_config(config, config_overrides),
+            algo,
+            seed,
+            Path(run_dir) if run_dir is not None else None,
+            eval_freq,
+            n_eval_episodes,
+            save_freq,
+            save_replay_buffer,
+            keep_checkpoints,
+            log_interval,
+            verbose,
+            eval_at_start,
+        )
         self.f = self.config.episode.f
-        self.run_dir = Path(run_dir) if run_dir is not None else None
-        self.eval_freq = int(eval_freq)
-        self.save_freq = int(save_freq)
-        self.save_replay_buffer = bool(save_replay_buffer)
-        self.log_interval = int(log_interval)
-        self.verbose = verbose
         self.hook = UpperAgentHook(self._upper_decision, on_reset=self._on_reset)
         self.env = BilevelTrainingEnv(self.config, upper=self.hook, on_record=self._on_minute)
         # Residual compositions and the shaping are settings, not learned state: a resumed run
@@ -238,18 +206,7 @@ class BilevelTrainer:
         )
 
         self._idle_action = np.array([self.env.scaling.battery_action(0.0)], dtype=np.float32)
-        self.evaluator = ValidationEvaluator(
-            self.config,
-            n_eval_episodes,
-            self.run_dir / "evaluations.npz" if self.run_dir is not None else None,
-        )
-        self.checkpoints = (
-            CheckpointStore(self.run_dir / "checkpoints", keep_checkpoints) if self.run_dir else None
-        )
         self.episodes = 0
-        self.session = 0
-        self.total_timesteps = 0
-        self.interrupted = False
         self._reset_seed: int | None = self.seed
         state = None
         if models is not None:
@@ -272,7 +229,6 @@ class BilevelTrainer:
         self._upper_action = np.zeros(self.config.n_turbines, dtype=np.float32)
         self._last_lower_action = self._idle_action.copy()
         self._monitor: ResultsWriter | None = None
-        self._progress: TrainingProgress | None = None
         self._callback: BaseCallback | None = None
         self._callback_stop = False
         #: Where the agents log in the next learn() (default: the run folder's logs, or nowhere).
@@ -348,9 +304,7 @@ class BilevelTrainer:
         self.episodes = int(state["episodes"])
         if self.run_dir is not None:
             keep_monitor_rows(self.run_dir / "0.monitor.csv", int(state["lower_steps"]))
-        self.session = int(state["session"]) + 1
-        self.total_timesteps = int(state["total_timesteps"])
-        self.evaluator.load_state_dict(state["evaluator"])
+        self.restore(state)
         self.env.np_random = np.random.Generator(np.random.PCG64())
         self.env.np_random.bit_generator.state = state["env_rng"]
         self._reset_seed = None
@@ -405,7 +359,7 @@ class BilevelTrainer:
                 out[role] = Logger(folder=None, output_formats=[])
             else:
                 name = role if self.session == 0 else f"{role}_{self.session}"
-                out[role] = configure(str(self.run_dir / "logs" / name), _log_formats(self.verbose))
+                out[role] = configure(str(self.run_dir / "logs" / name), log_formats(self.verbose))
         return out
 
     def learn(
@@ -561,14 +515,14 @@ class BilevelTrainer:
                 agents[role] = PolicyController(model, role, name=name)  # type: ignore[arg-type]
         return Team(upper=agents["upper"], lower=agents["lower"], name=self.algo)
 
-    def evaluate(self) -> EvaluationResult:
-        """Play the validation days; keep the best model (as SB3's ``EvalCallback``)."""
-        result = self.evaluator.evaluate_and_keep_best(
-            self.team(), self.lower.num_timesteps, self.lower.logger, self.save, self.run_dir
-        )
-        if self._progress is not None:
-            self._progress.set_eval(result.mean_reward)
-        return result
+    @property
+    def models(self) -> dict[str, PINNDDPG]:
+        """The farm and battery agents (the battery's steps are the run's clock)."""
+        return {"upper": self.upper, "lower": self.lower}
+
+    def finished_episodes(self) -> int:
+        """Days played to their end."""
+        return self.episodes
 
     def manifest(self) -> dict[str, Any]:
         """The saved policy's manifest (layouts, ranges, config, versions)."""
@@ -604,35 +558,12 @@ class BilevelTrainer:
         """Save the two-agent policy (a ``.zip`` bundle or a folder), atomically."""
         return save_policy(path, {"upper": self.upper, "lower": self.lower}, self.manifest())
 
-    def state(self) -> dict[str, Any]:
-        """The loop's counters and generator states (a checkpoint's ``trainer.json``)."""
+    def extra_state(self) -> dict[str, Any]:
+        """The two agents' clocks and generators beside the common state."""
         return {
-            "algo": self.algo,
-            "lower_steps": int(self.lower.num_timesteps),
             "upper_steps": int(self.upper.num_timesteps),
-            "episodes": self.episodes,
-            "session": self.session,
-            "total_timesteps": self.total_timesteps,
-            "seed": self.seed,
-            "interrupted": self.interrupted,
-            "evaluator": self.evaluator.state_dict(),
-            "rng": rng_state(),
             "env_rng": self.env.np_random.bit_generator.state,
             "action_space_rng": {
-                role: m.action_space.np_random.bit_generator.state
-                for role, m in (("upper", self.upper), ("lower", self.lower))
+                role: m.action_space.np_random.bit_generator.state for role, m in self.models.items()
             },
         }
-
-    def write_checkpoint(self, folder: Path) -> None:
-        """Write the checkpoint's files into ``folder`` (the loop state last)."""
-        self.save(folder)
-        if self.save_replay_buffer:
-            self.upper.save_replay_buffer(folder / "upper_replay_buffer.pkl")
-            self.lower.save_replay_buffer(folder / "lower_replay_buffer.pkl")
-        atomic_write_json(folder / TRAINER_STATE, self.state())
-
-    def save_checkpoint(self) -> Path:
-        """Write a checkpoint now (see :mod:`sb3_wsis.hierarchical.checkpoints`)."""
-        assert self.checkpoints is not None, "no run_dir: nowhere to write checkpoints"
-        return self.checkpoints.save(int(self.lower.num_timesteps), self.write_checkpoint)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -20,25 +20,21 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.monitor import Monitor
 
-from sb3_wsis.common.io import atomic_write_json
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.controllers.learned import PolicyController
 from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.spaces import JOINT_OBS
 from sb3_wsis.hierarchical.agents import AgentSettings
+from sb3_wsis.hierarchical.base_trainer import BaseTrainer, log_formats, set_rng_state
 from sb3_wsis.hierarchical.checkpoints import (
-    TRAINER_STATE,
-    CheckpointStore,
     keep_monitor_rows,
     read_trainer_state,
 )
-from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
 from sb3_wsis.hierarchical.manual import episode_count
 from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
-from sb3_wsis.hierarchical.trainer import _log_formats, rng_state, set_rng_state
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
 
 
@@ -50,8 +46,9 @@ def joint_manifest(model: PINNDDPG, config: WSISConfig, algo: str = "ddpg") -> d
     return build_manifest("joint", algo, config, {"joint": entry}, num_timesteps=int(model.num_timesteps))
 
 
-class SingleAgentTrainer:
-    """DDPG on the joint environment with evaluation, checkpoints and resume.
+class SingleAgentTrainer(BaseTrainer):
+    """DDPG on the joint environment with evaluation, checkpoints and resume
+    (:class:`~sb3_wsis.hierarchical.base_trainer.BaseTrainer`'s, as the bi-level trainer's).
 
     :param config: the resolved system config.
     :param settings: the agent's hyperparameters.
@@ -68,6 +65,8 @@ class SingleAgentTrainer:
     :param algo: the algorithm's name in manifests.
     :param verbose: 1 adds SB3's stdout log.
     """
+
+    clock: ClassVar[str] = "joint"
 
     def __init__(
         self,
@@ -86,22 +85,20 @@ class SingleAgentTrainer:
         verbose: int = 0,
         eval_at_start: bool = False,
     ) -> None:
-        self.config = config
-        self.eval_at_start = eval_at_start
-        self.run_dir = run_dir
-        self.algo = algo
-        self.eval_freq = eval_freq
-        self.save_freq = save_freq
-        self.save_replay_buffer = save_replay_buffer
-        self.log_interval = log_interval
-        self.verbose = verbose
-        self.session = 0
-        self.total_timesteps = 0
-        self.interrupted = False
-        self.evaluator = ValidationEvaluator(
-            config, n_eval_episodes, run_dir / "evaluations.npz" if run_dir else None
+        super().__init__(
+            config,
+            algo,
+            seed,
+            run_dir,
+            eval_freq,
+            n_eval_episodes,
+            save_freq,
+            save_replay_buffer,
+            keep_checkpoints,
+            log_interval,
+            verbose,
+            eval_at_start,
         )
-        self.checkpoints = CheckpointStore(run_dir / "checkpoints", keep_checkpoints) if run_dir else None
         monitor = str(run_dir / "0.monitor.csv") if run_dir else None
         if resume_from is not None and monitor is not None:
             keep_monitor_rows(Path(monitor), int(read_trainer_state(Path(resume_from))["lower_steps"]))
@@ -133,9 +130,8 @@ class SingleAgentTrainer:
         inner.np_random = np.random.Generator(np.random.PCG64())
         inner.np_random.bit_generator.state = state["env_rng"]
         self.model = model
-        self.session = int(state["session"]) + 1
-        self.total_timesteps = int(state["total_timesteps"])
-        self.evaluator.load_state_dict(state["evaluator"])
+        self.seed = int(state["seed"])
+        self.restore(state)
 
     def learn(self, total_timesteps: int, progress_bar: bool = False) -> SingleAgentTrainer:
         """Train with ``learn()`` until the model has ``total_timesteps`` steps in all."""
@@ -143,7 +139,7 @@ class SingleAgentTrainer:
         model = self.model
         if self.run_dir is not None:
             name = "joint" if self.session == 0 else f"joint_{self.session}"
-            model.set_logger(configure(str(self.run_dir / "logs" / name), _log_formats(self.verbose)))
+            model.set_logger(configure(str(self.run_dir / "logs" / name), log_formats(self.verbose)))
         else:
             model.set_logger(Logger(folder=None, output_formats=[]))
         remaining = self.total_timesteps - model.num_timesteps
@@ -152,6 +148,7 @@ class SingleAgentTrainer:
                 GracefulStop() as stop,
                 TrainingProgress(self.total_timesteps, model.num_timesteps, self.algo, progress_bar) as bar,
             ):
+                self._progress = bar
                 callback = _TrainingCallback(self, stop, bar)
                 model.learn(
                     remaining,
@@ -160,6 +157,7 @@ class SingleAgentTrainer:
                     reset_num_timesteps=self.session == 0 and model.num_timesteps == 0,
                 )
                 self.interrupted = stop.requested
+            self._progress = None
         if self.checkpoints is not None:
             self.save_checkpoint()
         model.logger.close()
@@ -169,45 +167,26 @@ class SingleAgentTrainer:
         """The current actor as a joint controller."""
         return Team(joint=PolicyController(self.model, "joint", name=self.algo), name=self.algo)
 
-    def evaluate(self) -> float:
-        """Play the validation days; keep the best model."""
-        result = self.evaluator.evaluate_and_keep_best(
-            self.team(), self.model.num_timesteps, self.model.logger, self.save, self.run_dir
-        )
-        return result.mean_reward
+    @property
+    def models(self) -> dict[str, PINNDDPG]:
+        """The one agent (its steps, f-minute decisions, are the run's clock)."""
+        return {"joint": self.model}
+
+    def finished_episodes(self) -> int:
+        """Days played to their end."""
+        return episode_count(self.model)
 
     def save(self, path: Path) -> Path:
         """Save the policy: an SB3 zip with the manifest inside (``DDPG.load`` reads it)."""
         return save_policy(path, {"joint": self.model}, joint_manifest(self.model, self.config, self.algo))
 
-    def state(self) -> dict[str, Any]:
-        """Counters and generator states for a checkpoint."""
+    def extra_state(self) -> dict[str, Any]:
+        """The environment's and the action space's generators beside the common state."""
         inner = self.model.env.envs[0].unwrapped  # type: ignore[union-attr]
         return {
-            "algo": self.algo,
-            "lower_steps": int(self.model.num_timesteps),
-            "episodes": episode_count(self.model),
-            "session": self.session,
-            "total_timesteps": self.total_timesteps,
-            "seed": self.model.seed,
-            "interrupted": self.interrupted,
-            "evaluator": self.evaluator.state_dict(),
-            "rng": rng_state(),
             "env_rng": inner.np_random.bit_generator.state,
             "action_space_rng": self.model.action_space.np_random.bit_generator.state,
         }
-
-    def write_checkpoint(self, folder: Path) -> None:
-        """A checkpoint: the policy folder, the replay buffer, the loop state last."""
-        save_policy(folder, {"joint": self.model}, joint_manifest(self.model, self.config, self.algo))
-        if self.save_replay_buffer:
-            self.model.save_replay_buffer(folder / "joint_replay_buffer.pkl")
-        atomic_write_json(folder / TRAINER_STATE, self.state())
-
-    def save_checkpoint(self) -> Path:
-        """Write a checkpoint now."""
-        assert self.checkpoints is not None
-        return self.checkpoints.save(int(self.model.num_timesteps), self.write_checkpoint)
 
 
 class _TrainingCallback(BaseCallback):
@@ -223,12 +202,12 @@ class _TrainingCallback(BaseCallback):
     def _on_training_start(self) -> None:
         self._last_rollout_end = self.num_timesteps
         if self.trainer.eval_at_start and self.trainer.eval_freq > 0 and self.num_timesteps == 0:
-            self.progress.set_eval(self.trainer.evaluate())
+            self.trainer.evaluate()
 
     def _on_step(self) -> bool:
         n = self.num_timesteps
         if self.trainer.eval_freq > 0 and n % self.trainer.eval_freq == 0:
-            self.progress.set_eval(self.trainer.evaluate())
+            self.trainer.evaluate()
         self.progress.update(n)
         return not self.stop.requested
 
