@@ -12,7 +12,7 @@ import sb3_wsis  # noqa: F401  (registers the ids)
 from sb3_wsis.envs import RECORD_KEYS, WSISJointEnv, WSISLowerEnv, WSISUpperEnv
 from sb3_wsis.envs.config import preset
 from sb3_wsis.envs.spaces import ActionScaling
-from sb3_wsis.errors import ActionError
+from sb3_wsis.errors import ActionError, UserError
 
 ENV_IDS = ["sb3_wsis/WSIS-v0", "sb3_wsis/WSISLower-v0", "sb3_wsis/WSISUpper-v0"]
 SHORT = {"episode.minutes": 60}
@@ -264,3 +264,19 @@ def test_the_plant_refuses_non_finite_inductions_and_battery_requests() -> None:
     env.upper.act = lambda obs: np.full(plant.n, np.nan, dtype=np.float32)  # type: ignore[method-assign]
     with pytest.raises(ActionError, match="finite"):
         env.reset(seed=0)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_render_draws_a_frame_on_every_environment(env_id: str) -> None:
+    env = gym.make(env_id, config_overrides=SHORT, days="test", render_mode="rgb_array")
+    env.reset(seed=0, options={"day": "moderate-2", "start": 600})
+    for _ in range(3):
+        env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame is not None and frame.shape == (300, 720, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10
+    plain = gym.make(env_id, config_overrides=SHORT, days="test")
+    plain.reset(seed=0)
+    assert plain.unwrapped.render() is None
+    with pytest.raises(UserError, match="render_mode: one of"):
+        type(plain.unwrapped)(render_mode="video")

@@ -51,13 +51,15 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :param config: config, preset name, YAML path or mapping (default: the realistic preset).
     :param days: the days to play, see :class:`~sb3_wsis.envs.days.DaySource`.
     :param config_overrides: dotted keys applied to the config, e.g. ``{"reward.beta1": 1}``.
+    :param render_mode: ``None`` or ``"rgb_array"`` (:meth:`render`: the inductions, the state of
+        charge and the last hour of grid power inside its allowed band).
     :param learning_defaults: dotted keys applied beneath ``config_overrides`` when ``config`` is
         a preset name or ``None`` (the registered ids pass the reward settings the zoo configs
         train with, :data:`sb3_wsis.registration.LEARNING_DEFAULTS`); a config object, mapping
         or file is taken as it is.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self,
@@ -65,8 +67,16 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         days: str | Sequence[WindDay] = "train",
         config_overrides: Mapping[str, Any] | None = None,
         learning_defaults: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
     ) -> None:
         super().__init__()
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            allowed = self.metadata["render_modes"]
+            raise ConfigError(f"render_mode: one of {allowed} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        # What render() draws: kept only when rendering, so stepping costs nothing more otherwise.
+        self._last_record: Mapping[str, Any] | None = None
+        self._grid_power: list[float] = []
         if learning_defaults and (config is None or (isinstance(config, str) and config in PRESETS)):
             config_overrides = {**learning_defaults, **dict(config_overrides or {})}
         self.config = resolve_config(config, config_overrides)
@@ -138,12 +148,32 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         series = to_series(day, self.config, start)
         self.context = EpisodeContext(config=self.config, series=series, day=day.name)
         self.plant.reset(series)
+        self._last_record, self._grid_power = None, []
         obs = self._start(self.context)
         return obs, {"day": day.name, "start": start, "minutes": len(series)}
 
     def _start(self, context: EpisodeContext) -> NDArray[np.float32]:
         """Reset inner controllers, take the first decisions, return the first observation."""
         raise NotImplementedError
+
+    def _minute(self, p_request: float) -> dict[str, Any]:
+        """One minute of the plant with the battery request ``p_request`` (MW): its record."""
+        record = self.plant.step(p_request)
+        if self.render_mode is not None:
+            self._last_record = record
+            self._grid_power.append(float(record["P_G"]))
+        return record
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """The current minute as an RGB frame (``render_mode="rgb_array"``), else ``None``."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() without a render_mode: make the environment with render_mode='rgb_array'"
+            )
+            return None
+        from sb3_wsis.envs.rendering import render_frame  # matplotlib, only when drawing
+
+        return render_frame(self, self._last_record, self._grid_power)
 
     @staticmethod
     def _inner(

@@ -31,8 +31,9 @@ class WSISJointEnv(WSISEnv):
         days: str | Sequence[WindDay] = "train",
         config_overrides: Mapping[str, Any] | None = None,
         learning_defaults: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
     ) -> None:
-        super().__init__(config, days, config_overrides, learning_defaults)
+        super().__init__(config, days, config_overrides, learning_defaults, render_mode)
         self.observation_space = self._obs_space(len(JOINT_OBS))
         self.action_space = self._box(self.n_turbines + 1, 1.0)
 
@@ -66,7 +67,7 @@ class WSISJointEnv(WSISEnv):
         reward = 0.0
         records = []
         for _ in range(self.f):
-            record = plant.step(p_b)
+            record = self._minute(p_b)
             reward += self.lower_reward(record)
             records.append(record)
             if plant.done:

@@ -36,8 +36,9 @@ class WSISLowerEnv(WSISEnv):
         upper: BaseController | None = None,
         config_overrides: Mapping[str, Any] | None = None,
         learning_defaults: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
     ) -> None:
-        super().__init__(config, days, config_overrides, learning_defaults)
+        super().__init__(config, days, config_overrides, learning_defaults, render_mode)
         self.upper = self._inner(upper, GreedyUpper, "upper")
         self._battery_revenue = self.config.reward.lower_revenue == "battery"
         self.observation_space = self._obs_space(len(LOWER_OBS))
@@ -66,7 +67,7 @@ class WSISLowerEnv(WSISEnv):
 
         :raise ActionError: ``action`` is not one finite number (nothing is simulated).
         """
-        record = self.plant.step(self.scaling.battery_power(self._checked_action(action)[0]))
+        record = self._minute(self.scaling.battery_power(self._checked_action(action)[0]))
         reward = self.lower_reward(record)
         truncated = self.plant.done
         if truncated:

@@ -18,7 +18,7 @@ of an episode runs at the greedy inductions the plant had before it. Episodes en
 at the day's end (``terminated`` is always False), for both agents at once.
 
 ``render()`` (``render_mode="rgb_array"``) draws the farm's inductions, the battery's state of
-charge and the grid power against its allowed band (:func:`sb3_wsis.envs.rendering.render_frame`).
+charge and the grid power against its allowed band, as every WSIS environment's ``render()``.
 """
 
 from __future__ import annotations
@@ -100,6 +100,7 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
             upper=self._farm,
             config_overrides=config_overrides,
             learning_defaults=learning_defaults,
+            render_mode=render_mode,
         )
         self.config = self._env.config
         self.possible_agents = [FARM, BATTERY]
@@ -108,8 +109,6 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
             FARM: (self._env._obs_space(len(UPPER_OBS)), self._env._box(self.config.n_turbines, 1.0)),
             BATTERY: (self._env.observation_space, self._env.action_space),
         }
-        self._record: dict[str, Any] | None = None
-        self._grid_power: list[float] = []
 
     @functools.cache  # noqa: B019 (PettingZoo asks for the same object each call)
     def observation_space(self, agent: str) -> gym.Space:
@@ -140,8 +139,6 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
         """Start an episode (``options`` as :meth:`WSISEnv.reset`: ``day``, ``start``)."""
         battery, info = self._env.reset(seed=seed, options=options)
         self.agents = self.possible_agents[:]
-        self._record = None
-        self._grid_power = []
         infos = {FARM: {**info, "acts": self._acts_next()}, BATTERY: dict(info)}
         return self._observations(battery), infos
 
@@ -173,8 +170,6 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
                 raise ActionError(f"actions['farm']: {n} finite numbers in [-1, 1], got {actions[FARM]!r}")
             self._farm.pending = farm
         battery, battery_reward, terminated, truncated, record = self._env.step(actions[BATTERY])
-        self._record = record
-        self._grid_power.append(float(record["P_G"]))
         rewards = {FARM: self._env.upper_reward(record), BATTERY: float(battery_reward)}
         observations = self._observations(battery, record if truncated else None)
         terminations = dict.fromkeys(self.agents, bool(terminated))
@@ -186,12 +181,7 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
 
     def render(self) -> NDArray[np.uint8] | None:
         """The current minute as an RGB array (``render_mode="rgb_array"``), else ``None``."""
-        if self.render_mode is None:
-            gym.logger.warn("render() without a render_mode: give render_mode='rgb_array'")
-            return None
-        from sb3_wsis.envs.rendering import render_frame
-
-        return render_frame(self._env, self._record, self._grid_power)
+        return self._env.render()
 
     def close(self) -> None:
         """Release the environment."""

@@ -72,7 +72,7 @@ def render_frame(
     ramp = cfg.grid.ramp_limit
     values = np.asarray(list(history)[-HISTORY:], dtype=np.float64)
     if values.size:
-        t = np.arange(values.size)
+        t = np.arange(len(history) - values.size, len(history))  # minutes of the episode
         ax_grid.plot(t, values, color="tab:red", label="P_G")
         if values.size > 1:
             prev = values[:-1]

@@ -36,8 +36,9 @@ class WSISUpperEnv(WSISEnv):
         lower: BaseController | None = None,
         config_overrides: Mapping[str, Any] | None = None,
         learning_defaults: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
     ) -> None:
-        super().__init__(config, days, config_overrides, learning_defaults)
+        super().__init__(config, days, config_overrides, learning_defaults, render_mode)
         self.lower = self._inner(lower, IdleLower, "lower")
         self.observation_space = self._obs_space(len(UPPER_OBS))
         self.action_space = self._box(self.n_turbines, 1.0)
@@ -59,7 +60,7 @@ class WSISUpperEnv(WSISEnv):
         records = []
         for _ in range(self.f):
             p_b = self.scaling.battery_power(self.lower.act(self.lower_observation())[0])
-            record = plant.step(p_b)
+            record = self._minute(p_b)
             reward += self.upper_reward(record)
             records.append(record)
             if plant.done:
