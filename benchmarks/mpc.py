@@ -29,10 +29,10 @@ from sb3_wsis.controllers.mpc import MPCLower
 from sb3_wsis.controllers.oracle import OracleLower
 from sb3_wsis.controllers.registry import VO_WEIGHT, make_team
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
-from sb3_wsis.envs.config import preset
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.system.config import preset
 
 
 def mpc_decisions(config_name: str, day_name: str, horizon: int, decisions: int) -> list[float]:

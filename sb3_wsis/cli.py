@@ -64,9 +64,9 @@ def demo(
     ] = "test",
 ) -> None:
     """Run the plant on the four test days with no battery and print energy, profit, FS and VO."""
-    from sb3_wsis.envs.config import load_config
     from sb3_wsis.envs.days import DaySource
     from sb3_wsis.evaluation.runner import Team, play_day
+    from sb3_wsis.system.config import load_config
 
     cfg = load_config(config)
     source = DaySource(cfg, days)

@@ -13,9 +13,9 @@ import argparse
 from pathlib import Path
 
 from sb3_wsis.controllers.registry import controller_names, make_team
-from sb3_wsis.envs.config import load_config
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.evaluation.evaluate import evaluate, write_run
+from sb3_wsis.system.config import load_config
 
 
 def main() -> None:

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from sb3_wsis.controllers.base import GreedyUpper, Team
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
-from sb3_wsis.envs.config import load_config
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.system.config import load_config
 
 VARIANTS = {
     "seed": ("seed", {}),

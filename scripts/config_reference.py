@@ -12,7 +12,7 @@ import dataclasses
 import inspect
 import re
 
-from sb3_wsis.envs.config import WSISConfig, preset
+from sb3_wsis.system.config import WSISConfig, preset
 
 
 def param_docs(cls: type) -> dict[str, str]:

@@ -21,11 +21,11 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.controllers.learned import PolicyController
-from sb3_wsis.envs.config import preset
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.evaluation.runner import play_day
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+from sb3_wsis.system.config import preset
 
 
 def main(name: str, revenue: str, critic_lr: str, omega_f: str, minutes: str, net: str) -> None:

@@ -6,9 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sb3_wsis.envs.config import preset
-from sb3_wsis.envs.plant import k_deg
 from sb3_wsis.physics import Battery, degradation_coefficient, degradation_cost, lifetime_throughput
+from sb3_wsis.system.config import preset
+from sb3_wsis.system.plant import k_deg
 
 BAT = Battery(
     e_min=0.6, e_max=5.4, p_charge_max=3.0, p_discharge_max=3.0, eta_charge=0.98, eta_discharge=0.98

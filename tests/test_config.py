@@ -9,8 +9,8 @@ import yaml
 
 from sb3_wsis.cli import main
 from sb3_wsis.common.yaml_io import load_yaml_text
-from sb3_wsis.envs.config import WSISConfig, dump_config, load_config, preset
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.system.config import WSISConfig, dump_config, load_config, preset
 
 
 def test_seed_preset_holds_table_1() -> None:

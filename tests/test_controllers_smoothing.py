@@ -19,10 +19,10 @@ from sb3_wsis.controllers.wake_steering import (
     wake_gain,
 )
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import WSISConfig, preset
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.system.config import WSISConfig, preset
 
 REALISTIC = preset("realistic")
 SEED = preset("seed")

@@ -279,8 +279,8 @@ def test_several_heights_need_a_column_map():
 
 
 def test_an_hourly_reanalysis_plays_with_the_measured_direction():
-    from sb3_wsis.envs.config import load_config
     from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.system.config import load_config
 
     # Reanalysis rounds directions to whole degrees: two equal hours are not a stuck vane.
     cfg = load_config("realistic")
@@ -293,7 +293,7 @@ def test_an_hourly_reanalysis_plays_with_the_measured_direction():
 def test_days_of_a_csv_and_the_config_key(capsys):
     from sb3_wsis.cli import main
     from sb3_wsis.data.days import resolve_days
-    from sb3_wsis.envs.config import load_config
+    from sb3_wsis.system.config import load_config
 
     cfg = load_config("realistic", {"data.columns": "speed=Spd_50m,direction=Dir_50m"})
     (day,) = resolve_days(f"{LIDAR}:2012-10-25", cfg.data)
@@ -322,8 +322,8 @@ def test_a_users_record_is_split_and_trained_on_through_the_command_line(tmp_pat
 
     from sb3_wsis.cli import main
     from sb3_wsis.data.days import catalog_of
-    from sb3_wsis.envs.config import load_config
     from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.system.config import load_config
 
     cat = catalog_of(MERRA)
     assert len(cat.test_days) == 4 and len(cat.validation_days) == 6 and cat.train_days

@@ -9,10 +9,11 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import sb3_wsis  # noqa: F401  (registers the ids)
-from sb3_wsis.envs import RECORD_KEYS, WSISJointEnv, WSISLowerEnv, WSISUpperEnv
-from sb3_wsis.envs.config import preset
-from sb3_wsis.envs.spaces import ActionScaling
+from sb3_wsis.envs import WSISJointEnv, WSISLowerEnv, WSISUpperEnv
 from sb3_wsis.errors import ActionError, UserError
+from sb3_wsis.system import RECORD_KEYS
+from sb3_wsis.system.config import preset
+from sb3_wsis.system.spaces import ActionScaling
 
 ENV_IDS = ["sb3_wsis/WSIS-v0", "sb3_wsis/WSISLower-v0", "sb3_wsis/WSISUpper-v0"]
 SHORT = {"episode.minutes": 60}
@@ -29,8 +30,8 @@ def test_checkers_pass(env_id: str, name: str) -> None:
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_registered_ids_train_on_the_reward_settings_that_learn(env_id: str) -> None:
-    from sb3_wsis.envs.config import load_config
     from sb3_wsis.registration import LEARNING_DEFAULTS
+    from sb3_wsis.system.config import load_config
 
     defaults = LEARNING_DEFAULTS[env_id]
     made = gym.make(env_id).unwrapped.config
@@ -170,7 +171,7 @@ def test_battery_revenue_drops_only_the_farm_revenue() -> None:
 
 
 def test_wake_advection_delay_reaches_downstream_later() -> None:
-    from sb3_wsis.envs.plant import Plant, WindSeries
+    from sb3_wsis.system.plant import Plant, WindSeries
 
     cfg = preset("seed").replace(**{"wake.advection_delay": True, "episode.minutes": 10})
     # 500 m at 4.17 m/s is two minutes (x / U = 120 s): turbine 1 sees a change at turbine 0

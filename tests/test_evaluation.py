@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from sb3_wsis.controllers.base import BaseController, Team
-from sb3_wsis.envs.config import WSISConfig, preset
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.evaluation.evaluate import evaluate, write_run
 from sb3_wsis.physics import Farm, TurbineModel
+from sb3_wsis.system.config import WSISConfig, preset
 
 SHORT = {"episode.minutes": 240}
 

@@ -10,11 +10,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sb3_wsis.controllers.lp import SIMULTANEOUS_TOL, BatteryLP, LPPlan, Terminal
-from sb3_wsis.envs.config import preset
-from sb3_wsis.envs.plant import build_battery, k_deg
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.battery import Battery
 from sb3_wsis.physics.grid import violation_penalty, violation_penalty_array
+from sb3_wsis.system.config import preset
+from sb3_wsis.system.plant import build_battery, k_deg
 
 DT = 1.0 / 60.0
 CONFIG = preset("realistic")

@@ -25,10 +25,10 @@ from sb3_wsis.controllers.oracle import OracleLower
 from sb3_wsis.controllers.registry import controller_names, make_team
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import WSISConfig, preset
 from sb3_wsis.envs.days import DaySource, to_series
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.evaluation.runner import EpisodeResult, play_day
+from sb3_wsis.system.config import WSISConfig, preset
 
 REALISTIC = preset("realistic")
 
@@ -148,7 +148,7 @@ def test_persistence_is_perfect_on_a_steady_wind() -> None:
 def test_the_mean_reverting_forecast_is_the_ar1_conditional_mean() -> None:
     from sb3_wsis.controllers.base import EpisodeContext
     from sb3_wsis.controllers.forecast import MeanRevertingForecast, PersistenceForecast
-    from sb3_wsis.envs.spaces import ObservationScales
+    from sb3_wsis.system.spaces import ObservationScales
 
     config = REALISTIC.replace(**{"episode.minutes": 60})
     d = window(evaluation_days()["moderate-1"], 600, 60)

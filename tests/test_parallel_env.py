@@ -12,8 +12,8 @@ from pettingzoo.test import parallel_api_test
 from sb3_wsis.controllers.base import GreedyUpper
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.envs.parallel import BATTERY, FARM, parallel_env
-from sb3_wsis.envs.spaces import ActionScaling
 from sb3_wsis.errors import ActionError
+from sb3_wsis.system.spaces import ActionScaling
 
 SHORT = {"episode.minutes": 60}
 #: An hour of the most turbulent test day, with the wind above cut-in.

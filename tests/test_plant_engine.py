@@ -23,11 +23,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sb3_wsis.envs import engines
-from sb3_wsis.envs.config import PlantConfig, WSISConfig, dump_config, load_config, preset
-from sb3_wsis.envs.plant import Plant, WindSeries, build_farm, planning_farm, turbine_model
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.farm import Farm
+from sb3_wsis.system import engines
+from sb3_wsis.system.config import PlantConfig, WSISConfig, dump_config, load_config, preset
+from sb3_wsis.system.plant import Plant, WindSeries, build_farm, planning_farm, turbine_model
 
 HAVE_PYWAKE = engines.pywake_available()
 needs_pywake = pytest.mark.skipif(not HAVE_PYWAKE, reason="needs the hifi extra (py_wake)")

@@ -21,9 +21,7 @@ from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 
 from sb3_wsis.controllers.base import BaseController, Level, Team
-from sb3_wsis.envs.config import preset
 from sb3_wsis.envs.days import DaySource
-from sb3_wsis.envs.spaces import ObservationScales
 from sb3_wsis.errors import UserError
 from sb3_wsis.evaluation.evaluate import evaluate, write_run
 from sb3_wsis.plotting import (
@@ -42,6 +40,8 @@ from sb3_wsis.plotting import (
     save_figure,
 )
 from sb3_wsis.plotting.command import discover, evaluation_labels, training_groups
+from sb3_wsis.system.config import preset
+from sb3_wsis.system.spaces import ObservationScales
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

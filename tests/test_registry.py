@@ -11,9 +11,9 @@ from sb3_wsis.controllers.oracle import OracleLower
 from sb3_wsis.controllers.registry import CONTROLLERS, controller_names, describe_controllers, make_team
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import preset
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.system.config import preset
 
 REALISTIC = preset("realistic")
 SHORT = REALISTIC.replace(**{"episode.minutes": 60})

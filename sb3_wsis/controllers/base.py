@@ -22,9 +22,9 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import WindSeries, turbine_model
-from sb3_wsis.envs.spaces import ActionScaling
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import WindSeries, turbine_model
+from sb3_wsis.system.spaces import ActionScaling
 
 Level = Literal["upper", "lower", "joint"]
 

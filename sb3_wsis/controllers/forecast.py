@@ -14,7 +14,7 @@ The seed's MPC forecasts the free-stream speed and maps it to farm power through
 - :class:`PerfectForecast`: the true future farm power (reads ahead in the episode's series:
   only for bounds and tests).
 
-Speeds become power through :func:`~sb3_wsis.envs.plant.planning_farm`'s
+Speeds become power through :func:`~sb3_wsis.system.plant.planning_farm`'s
 :meth:`~sb3_wsis.physics.farm.Farm.evaluate` at the inductions the upper level will hold (the
 Jensen model, whatever engine the plant runs on: ``plant.engine``): the
 command held since its last decision until its next decision minute, then what it would
@@ -39,11 +39,11 @@ from numpy.typing import NDArray
 from scipy.signal import lfilter
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import Plant, WindSeries, planning_farm
-from sb3_wsis.envs.spaces import ActionScaling, LowerState, ObservationScales
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.turbine import clip_induction
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import Plant, WindSeries, planning_farm
+from sb3_wsis.system.spaces import ActionScaling, LowerState, ObservationScales
 
 ForecastKind = Literal["persistence", "mean-reverting", "noisy", "perfect"]
 #: Relative agreement (of the farm's power scale) under which a forecast's exact P_W(t) is

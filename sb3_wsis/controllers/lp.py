@@ -60,11 +60,11 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import Bounds, LinearConstraint, linprog, milp
 
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import build_battery, k_deg
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.battery import Battery
 from sb3_wsis.physics.grid import VO_TOLERANCE, fluctuations, violation_penalty_array
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import build_battery, k_deg
 
 #: ``min(c_t, d_t)`` above this (MW) counts as simultaneous charging and discharging.
 SIMULTANEOUS_TOL = 1e-9
@@ -233,7 +233,7 @@ class _Program:
 class BatteryLP:
     """The battery scheduling program of the lower level (see the module docstring).
 
-    :param battery: the plant's battery (:func:`~sb3_wsis.envs.plant.build_battery`).
+    :param battery: the plant's battery (:func:`~sb3_wsis.system.plant.build_battery`).
     :param k_deg: degradation coefficient K_deg ($/MWh), Eq. (12).
     :param beta1: weight of the violation penalty ($/MW), Eq. (28).
     :param nu: slope of the penalty above the threshold, Eq. (23).

@@ -34,8 +34,8 @@ from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
 from sb3_wsis.controllers.forecast import MEASUREMENT_TOL, Forecast, ForecastKind, make_forecast
 from sb3_wsis.controllers.lp import BatteryLP, LPPlan, Terminal
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
-from sb3_wsis.envs.spaces import LowerState, ObservationScales
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.system.spaces import LowerState, ObservationScales
 
 EndRule = Literal["free", "at-least"]
 

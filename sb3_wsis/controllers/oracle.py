@@ -36,8 +36,8 @@ from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
 from sb3_wsis.controllers.forecast import MEASUREMENT_TOL, FarmPlan, planned_farm_power
 from sb3_wsis.controllers.lp import BatteryLP, LPPlan, Terminal
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
-from sb3_wsis.envs.spaces import ObservationScales
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.system.spaces import ObservationScales
 
 OracleTerminal = Literal["free", "at-least"]
 

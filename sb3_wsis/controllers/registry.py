@@ -27,8 +27,8 @@ from sb3_wsis.controllers.mpc import MPCLower, check_horizon
 from sb3_wsis.controllers.oracle import OracleLower
 from sb3_wsis.controllers.smoothing import LowPassLower, MovingAverageLower, RampLimiterLower
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.system.config import WSISConfig
 
 #: Default cost ($) of one minute above the threshold for ``oracle-vo``: far above what any
 #: minute's revenue or penalty can change, so the fewest violations come first.

@@ -43,9 +43,9 @@ from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUppe
 from sb3_wsis.controllers.learned import Predictor, predict_local
 from sb3_wsis.controllers.smoothing import RampLimiterLower
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.spaces import ActionScaling, ObservationScales
 from sb3_wsis.errors import ConfigError, PolicyError
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.spaces import ActionScaling, ObservationScales
 
 #: Base controllers a residual may sit on, per level.
 BASES: dict[str, dict[str, type[BaseController]]] = {

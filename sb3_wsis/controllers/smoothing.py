@@ -33,9 +33,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
-from sb3_wsis.envs.plant import build_battery
-from sb3_wsis.envs.spaces import LowerState, ObservationScales
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.system.plant import build_battery
+from sb3_wsis.system.spaces import LowerState, ObservationScales
 
 
 class SocFeedbackLower(BaseController):

@@ -31,13 +31,13 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import build_farm, planning_farm
-from sb3_wsis.envs.spaces import ObservationScales
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.engines import FarmEngine
 from sb3_wsis.physics.farm import Farm
 from sb3_wsis.physics.turbine import INDUCTION_MAX, INDUCTION_MIN
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import build_farm, planning_farm
+from sb3_wsis.system.spaces import ObservationScales
 
 #: Default reference free-stream speed (m/s) of the optimisation (below rating, above cut-in).
 REFERENCE_SPEED = 8.0
@@ -66,7 +66,7 @@ def _key(config: WSISConfig, reference_speed: float, model: Model = "planning") 
 def uncapped_farm(config: WSISConfig) -> Farm:
     """The config's Jensen farm with the seed's uncapped actuator disk (no rated power), cached.
 
-    Always the planning model (:func:`~sb3_wsis.envs.plant.planning_farm`), whatever engine
+    Always the planning model (:func:`~sb3_wsis.system.plant.planning_farm`), whatever engine
     the plant runs on (``plant.engine``).
     """
     farm = _model_farm(config, "planning")

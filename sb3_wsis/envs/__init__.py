@@ -1,4 +1,4 @@
-"""Gymnasium environments over the plant simulator, and their configuration.
+"""Gymnasium environments over the plant simulator (:mod:`sb3_wsis.system`).
 
 Registered when :mod:`sb3_wsis` is imported:
 
@@ -7,8 +7,7 @@ Registered when :mod:`sb3_wsis` is imported:
 - ``sb3_wsis/WSISUpper-v0``: farm agent (:class:`WSISUpperEnv`).
 
 Names are resolved lazily (PEP 562) so that importing a submodule such as
-:mod:`sb3_wsis.envs.config` does not import the environments, which import the controllers,
-which import the config.
+:mod:`sb3_wsis.envs.days` does not import the environments.
 """
 
 from __future__ import annotations
@@ -19,16 +18,9 @@ from typing import Any
 from sb3_wsis.registration import ENV_IDS, register_envs
 
 _LAZY = {
-    "WSISConfig": "sb3_wsis.envs.config",
-    "dump_config": "sb3_wsis.envs.config",
-    "load_config": "sb3_wsis.envs.config",
-    "preset": "sb3_wsis.envs.config",
     "WSISJointEnv": "sb3_wsis.envs.joint",
     "WSISLowerEnv": "sb3_wsis.envs.lower",
     "WSISUpperEnv": "sb3_wsis.envs.upper",
-    "RECORD_KEYS": "sb3_wsis.envs.plant",
-    "Plant": "sb3_wsis.envs.plant",
-    "WindSeries": "sb3_wsis.envs.plant",
 }
 
 
@@ -41,14 +33,7 @@ def __getattr__(name: str) -> Any:
 __all__ = [  # noqa: RUF022
     "ENV_IDS",
     "register_envs",
-    "WSISConfig",
-    "dump_config",
-    "load_config",
-    "preset",
     "WSISJointEnv",
     "WSISLowerEnv",
     "WSISUpperEnv",
-    "RECORD_KEYS",
-    "Plant",
-    "WindSeries",
 ]

@@ -1,6 +1,6 @@
 """Shared machinery of the Gymnasium views over the plant simulator.
 
-:class:`WSISEnv` owns the config, the :class:`~sb3_wsis.envs.plant.Plant`, the days and the
+:class:`WSISEnv` owns the config, the :class:`~sb3_wsis.system.plant.Plant`, the days and the
 scalings; subclasses define the spaces and the template methods :meth:`WSISEnv._start` (the
 episode's first decisions) and :meth:`WSISEnv.step`.
 """
@@ -17,11 +17,11 @@ from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import DT_HOURS, PRESETS, WSISConfig, load_config
 from sb3_wsis.envs.days import DaySource, to_series
-from sb3_wsis.envs.plant import Plant
-from sb3_wsis.envs.spaces import ActionScaling, ObservationScales, checked_vector
 from sb3_wsis.errors import ConfigError
+from sb3_wsis.system.config import DT_HOURS, PRESETS, WSISConfig, load_config
+from sb3_wsis.system.plant import Plant
+from sb3_wsis.system.spaces import ActionScaling, ObservationScales, checked_vector
 
 ConfigLike = WSISConfig | str | Path | Mapping[str, Any] | None
 

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from sb3_wsis.data.days import WindDay, build_day, catalog_of, resolve_days
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.plant import WindSeries
 from sb3_wsis.errors import DataError
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import WindSeries
 
 
 def apply_data_rules(day: WindDay, config: WSISConfig) -> WindDay:

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import EpisodeContext
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
-from sb3_wsis.envs.spaces import JOINT_OBS
+from sb3_wsis.system.spaces import JOINT_OBS
 
 
 class WSISJointEnv(WSISEnv):

@@ -11,14 +11,14 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
-from sb3_wsis.envs.config import DT_HOURS
-from sb3_wsis.envs.spaces import LOWER_OBS
+from sb3_wsis.system.config import DT_HOURS
+from sb3_wsis.system.spaces import LOWER_OBS
 
 
 class WSISLowerEnv(WSISEnv):
     """One step is one minute; the action is the battery power.
 
-    Observation (normalised, :mod:`sb3_wsis.envs.spaces`): ``[U, phi, Pr, P_G(t-1), P_W(t), soc]``.
+    Observation (normalised, :mod:`sb3_wsis.system.spaces`): ``[U, phi, Pr, P_G(t-1), P_W(t), soc]``.
     Action: one value in [-1, 1] mapped to ``[-P_dis_max, P_ch_max]`` MW, then projected onto the
     battery's power and energy limits. Reward: Eqs. (28)-(29) (:meth:`WSISEnv.lower_reward`).
     The inductions come from ``upper`` (default greedy ``cos(yaw)/3``), which decides every ``f``

@@ -36,9 +36,9 @@ from sb3_wsis.controllers.base import EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike
 from sb3_wsis.envs.lower import WSISLowerEnv
-from sb3_wsis.envs.spaces import UPPER_OBS
 from sb3_wsis.errors import ActionError
 from sb3_wsis.registration import LEARNING_DEFAULTS
+from sb3_wsis.system.spaces import UPPER_OBS
 
 FARM, BATTERY = "farm", "battery"
 

@@ -11,14 +11,14 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, IdleLower
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
-from sb3_wsis.envs.spaces import UPPER_OBS
+from sb3_wsis.system.spaces import UPPER_OBS
 
 
 class WSISUpperEnv(WSISEnv):
     """One step is ``f`` minutes (a semi-Markov step); the action is the induction vector.
 
     Observation: ``[U, phi, Pr]`` at the decision minute, normalised. Action: one value per
-    turbine in [-1, 1] mapped to ``[-m/2, (1+m)/2]`` (:class:`~sb3_wsis.envs.spaces.ActionScaling`),
+    turbine in [-1, 1] mapped to ``[-m/2, (1+m)/2]`` (:class:`~sb3_wsis.system.spaces.ActionScaling`),
     then clipped to [0, 1/2] by the safety rule (Eq. 25). Reward, Eqs. (26)-(27):
     ``sum over the f minutes of Pr * sum_i P_i * dt  -  kappa * ||a - clip(a)||_1``, scaled.
     The battery inside is driven by ``lower`` (default idle) every minute.

@@ -12,10 +12,10 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from sb3_wsis.common.io import check_output_folder
-from sb3_wsis.envs.config import WSISConfig, load_config
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import UserError
 from sb3_wsis.evaluation.evaluate import Evaluation, TeamFactory, evaluate, write_new_run, write_run
+from sb3_wsis.system.config import WSISConfig, load_config
 
 #: Where ``wsis eval`` writes its run folders unless given ``--out``.
 DEFAULT_PARENT = Path("runs/eval")

@@ -30,9 +30,9 @@ import pandas as pd
 from sb3_wsis.common.versions import versions
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import WSISConfig, dump_config
 from sb3_wsis.evaluation.metrics import mean_metrics, relative
 from sb3_wsis.evaluation.runner import EpisodeResult, play_day
+from sb3_wsis.system.config import WSISConfig, dump_config
 
 TeamFactory = Callable[[], Team]
 

@@ -18,10 +18,10 @@ from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper, IdleLower, Level, Team
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.joint import WSISJointEnv
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.evaluation.metrics import episode_metrics, records_frame
+from sb3_wsis.system.config import WSISConfig
 
 
 class TimedController(BaseController):

@@ -50,12 +50,12 @@ from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckA
 from stable_baselines3.common.utils import ConstantSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.hierarchical.agents import AgentSettings
 from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS, LoadedPolicy, check_compatible
 from sb3_wsis.hierarchical.saved_policy import load as load_saved
 from sb3_wsis.hierarchical.trainer import BilevelTrainer
+from sb3_wsis.system.config import WSISConfig
 
 
 def env_config(env: gym.Env | VecEnv | str | None) -> WSISConfig | None:

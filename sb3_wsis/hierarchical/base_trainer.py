@@ -28,11 +28,11 @@ from stable_baselines3.common.logger import Logger
 
 from sb3_wsis.common.io import atomic_write_json
 from sb3_wsis.controllers.base import Team
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore
 from sb3_wsis.hierarchical.evaluation import EvaluationResult, ValidationEvaluator
 from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+from sb3_wsis.system.config import WSISConfig
 
 
 def log_formats(verbose: int) -> list[str]:

@@ -22,10 +22,10 @@ import numpy as np
 
 from sb3_wsis.common.io import atomic_write
 from sb3_wsis.controllers.base import Team
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.system.config import WSISConfig
 
 #: Per-day metrics kept in ``evaluations.npz`` besides the reward.
 EXTRA_METRICS = ("FS", "VO", "total_profit", "objective")

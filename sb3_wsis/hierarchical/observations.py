@@ -26,8 +26,8 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from sb3_wsis.envs.spaces import LOWER_OBS, UPPER_OBS
 from sb3_wsis.policies.centralised import GLOBAL_KEY, LOCAL_KEY
+from sb3_wsis.system.spaces import LOWER_OBS, UPPER_OBS
 
 #: Columns of the lower observation that the upper agent's critic sees in addition.
 UPPER_GLOBAL_FROM_LOWER = ("P_G_prev", "P_W", "soc")

@@ -55,11 +55,11 @@ from sb3_wsis.common.versions import versions as package_versions
 from sb3_wsis.controllers.base import BaseController, Team
 from sb3_wsis.controllers.learned import PolicyController, expected_shapes
 from sb3_wsis.controllers.residual import ResidualController, ResidualSpec
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.spaces import JOINT_OBS, LOWER_OBS, UPPER_OBS, ActionScaling, ObservationScales
 from sb3_wsis.errors import ConfigError, PolicyError
 from sb3_wsis.policies.centralised import LOCAL_KEY, CentralisedCriticPolicy, KeysExtractor
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.spaces import JOINT_OBS, LOWER_OBS, UPPER_OBS, ActionScaling, ObservationScales
 
 #: Name of the manifest in a bundle or a folder.
 MANIFEST_NAME = "manifest.json"

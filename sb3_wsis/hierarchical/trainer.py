@@ -47,7 +47,6 @@ from sb3_wsis.controllers.learned import PolicyController
 from sb3_wsis.controllers.residual import Residual, ResidualController
 from sb3_wsis.envs.base import ConfigLike, resolve_config
 from sb3_wsis.envs.lower import WSISLowerEnv
-from sb3_wsis.envs.spaces import LOWER_OBS
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, build_agent
 from sb3_wsis.hierarchical.base_trainer import BaseTrainer, log_formats, set_rng_state
 from sb3_wsis.hierarchical.checkpoints import (
@@ -67,6 +66,7 @@ from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG, PhysicsSpec
+from sb3_wsis.system.spaces import LOWER_OBS
 
 #: Column of the state of charge in the lower environment's observation.
 _SOC = LOWER_OBS.index("soc")

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from sb3_wsis.envs.config import load_config
 from sb3_wsis.reproduce.jobs import Job
 from sb3_wsis.reproduce.settings import (
     BASELINES,
@@ -30,6 +29,7 @@ from sb3_wsis.reproduce.settings import (
     Settings,
     zoo_config,
 )
+from sb3_wsis.system.config import load_config
 
 TASKS = "sb3_wsis.reproduce.tasks"
 

@@ -323,7 +323,7 @@ def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
         return []
     raw = pd.read_csv(run_folder(base) / "records.csv")
     records = pd.read_csv(run_folder(tests[0]) / "records.csv")
-    from sb3_wsis.envs.config import load_config
+    from sb3_wsis.system.config import load_config
 
     config = load_config(settings.preset)
     threshold = config.grid.ramp_limit + 1e-6

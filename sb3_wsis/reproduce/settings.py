@@ -82,7 +82,7 @@ class Settings:
         """
         if preset is None:
             return self
-        from sb3_wsis.envs.config import PRESETS
+        from sb3_wsis.system.config import PRESETS
 
         if preset not in PRESETS:
             raise UserError(f"--preset: '{preset}' is not a preset; allowed: {', '.join(PRESETS)}")

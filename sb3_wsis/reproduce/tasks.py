@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_wsis.envs.config import WSISConfig, load_config
+from sb3_wsis.system.config import WSISConfig, load_config
 
 
 def test_config(preset: str, overrides: Mapping[str, Any] | None, minutes: int) -> WSISConfig:

@@ -32,11 +32,11 @@ from rich.console import Console
 
 from sb3_wsis.common.io import atomic_write_text, check_output_folder, folder_error, new_numbered_folder
 from sb3_wsis.common.yaml_io import load_yaml_file
-from sb3_wsis.envs.config import dump_config
 from sb3_wsis.errors import ConfigError, UserError
 from sb3_wsis.hierarchical.checkpoints import TRAINER_STATE, CheckpointStore, check_replay_buffers
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.hierarchical.trainer import BilevelTrainer
+from sb3_wsis.system.config import dump_config
 from sb3_wsis.training.single import SingleAgentTrainer
 from sb3_wsis.training.zoo import Experiment, load_experiment
 

@@ -22,8 +22,6 @@ from stable_baselines3.common.monitor import Monitor
 
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.controllers.learned import PolicyController
-from sb3_wsis.envs.config import WSISConfig
-from sb3_wsis.envs.spaces import JOINT_OBS
 from sb3_wsis.hierarchical.agents import AgentSettings
 from sb3_wsis.hierarchical.base_trainer import BaseTrainer, log_formats, set_rng_state
 from sb3_wsis.hierarchical.checkpoints import (
@@ -36,6 +34,8 @@ from sb3_wsis.hierarchical.progress import TrainingProgress
 from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.spaces import JOINT_OBS
 
 
 def joint_manifest(model: PINNDDPG, config: WSISConfig, algo: str = "ddpg") -> dict[str, Any]:

@@ -21,8 +21,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.errors import ActionError
+from sb3_wsis.system.config import WSISConfig
 
 #: Lower (battery) agent: the seed's ``[U, phi, Pr, P_G(t-1), P_W(t)]`` (section 3.2.2) plus the
 #: state of charge, without which the battery's safety limits make the problem non-Markov.

@@ -2,10 +2,10 @@
 
 Two farms exist for one config, and the split is explicit:
 
-- :func:`sb3_wsis.envs.plant.build_farm` (through :func:`pywake_farm` for PyWake): the farm the
-  :class:`~sb3_wsis.envs.plant.Plant` simulates, on ``plant.engine`` (our Jensen model or
+- :func:`sb3_wsis.system.plant.build_farm` (through :func:`pywake_farm` for PyWake): the farm the
+  :class:`~sb3_wsis.system.plant.Plant` simulates, on ``plant.engine`` (our Jensen model or
   PyWake);
-- :func:`sb3_wsis.envs.plant.planning_farm`: always our Jensen model (Eqs. 5-6), what every
+- :func:`sb3_wsis.system.plant.planning_farm`: always our Jensen model (Eqs. 5-6), what every
   controller that plans with a model uses (the wake-aware upper level, the MPC's causal and
   noisy forecasts). Only the perfect forecast and the oracle replay the plant itself.
 
@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import math
 
-from sb3_wsis.envs.config import WSISConfig
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.engines import FarmEngine
+from sb3_wsis.system.config import WSISConfig
 
 _PYWAKE_FARMS: dict[tuple[object, ...], FarmEngine] = {}
 
@@ -52,7 +52,7 @@ def pywake_farm(config: WSISConfig) -> FarmEngine:
             f"({exc}); install the hifi extra: pip install 'sb3-wsis[hifi]' "
             "(or pip install -e '.[hifi]' in a checkout), or use plant.engine: jensen"
         ) from None
-    from sb3_wsis.envs.plant import turbine_model
+    from sb3_wsis.system.plant import turbine_model
 
     xs, ys = config.farm.coordinates(config.turbine.diameter)
     p, w = config.plant, config.wake

@@ -31,8 +31,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sb3_wsis.envs.config import DT_HOURS, WSISConfig
-from sb3_wsis.envs.spaces import checked_vector
 from sb3_wsis.errors import ActionError
 from sb3_wsis.physics.battery import Battery
 from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
@@ -40,6 +38,8 @@ from sb3_wsis.physics.engines import FarmEngine
 from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import violation_penalty
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
+from sb3_wsis.system.config import DT_HOURS, WSISConfig
+from sb3_wsis.system.spaces import checked_vector
 
 #: Names of the per-minute record every environment puts in ``info`` (a public contract).
 RECORD_KEYS = (
@@ -109,12 +109,12 @@ def build_farm(config: WSISConfig) -> FarmEngine:
     """The farm the plant simulates, on the config's ``plant.engine``.
 
     ``jensen`` is :func:`planning_farm`'s model itself; ``pywake`` is
-    :class:`~sb3_wsis.physics.engines.pywake.PyWakeFarm` (see :mod:`sb3_wsis.envs.engines`).
+    :class:`~sb3_wsis.physics.engines.pywake.PyWakeFarm` (see :mod:`sb3_wsis.system.engines`).
     Controllers that plan with a model use :func:`planning_farm`, never this.
     """
     if config.plant.engine == "jensen":
         return planning_farm(config)
-    from sb3_wsis.envs.engines import pywake_farm
+    from sb3_wsis.system.engines import pywake_farm
 
     return pywake_farm(config)
 
