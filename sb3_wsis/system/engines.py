@@ -19,6 +19,7 @@ import math
 
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.engines import FarmEngine
+from sb3_wsis.physics.turbine import TurbineModel
 from sb3_wsis.system.config import WSISConfig
 
 _PYWAKE_FARMS: dict[tuple[object, ...], FarmEngine] = {}
@@ -33,9 +34,12 @@ def pywake_available() -> bool:
     return True
 
 
-def pywake_farm(config: WSISConfig) -> FarmEngine:
+def pywake_farm(config: WSISConfig, turbine: TurbineModel) -> FarmEngine:
     """The config's farm on PyWake (``plant.engine: pywake``), cached.
 
+    :param config: the config (layout, wake and ``plant`` settings; the cache key).
+    :param turbine: its turbine model, :func:`sb3_wsis.system.plant.turbine_model` of ``config``
+        (given by the plant, which this module does not import).
     :raise ConfigError: py_wake is not installed (names the extra to install).
     """
     key = (config.turbine, config.farm, config.wake, config.plant)
@@ -52,15 +56,13 @@ def pywake_farm(config: WSISConfig) -> FarmEngine:
             f"({exc}); install the hifi extra: pip install 'sb3-wsis[hifi]' "
             "(or pip install -e '.[hifi]' in a checkout), or use plant.engine: jensen"
         ) from None
-    from sb3_wsis.system.plant import turbine_model
-
     xs, ys = config.farm.coordinates(config.turbine.diameter)
     p, w = config.plant, config.wake
     assert math.isclose(config.turbine.yaw, 0.0)  # the config refuses yaw with this engine
     farm = PyWakeFarm(
         xs,
         ys,
-        turbine_model(config),
+        turbine,
         deficit=p.deficit,
         turbulence=p.turbulence,
         ambient_ti=p.ambient_ti,

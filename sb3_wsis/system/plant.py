@@ -39,6 +39,7 @@ from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import violation_penalty
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
 from sb3_wsis.system.config import DT_HOURS, WSISConfig
+from sb3_wsis.system.engines import pywake_farm
 from sb3_wsis.system.spaces import checked_vector
 
 #: Names of the per-minute record every environment puts in ``info`` (a public contract).
@@ -114,9 +115,7 @@ def build_farm(config: WSISConfig) -> FarmEngine:
     """
     if config.plant.engine == "jensen":
         return planning_farm(config)
-    from sb3_wsis.system.engines import pywake_farm
-
-    return pywake_farm(config)
+    return pywake_farm(config, turbine_model(config))
 
 
 def planning_farm(config: WSISConfig) -> Farm:
