@@ -158,8 +158,8 @@ def eval_command(
     list_controllers: Annotated[bool, typer.Option("--list", help="List the baselines and exit.")] = False,
 ) -> None:
     """Play a controller (a baseline or a saved policy) on days and report metrics."""
+    from sb3_wsis.commands.eval import run_eval
     from sb3_wsis.controllers.registry import describe_controllers
-    from sb3_wsis.evaluation.command import run_eval
 
     if list_controllers:
         table = Table(title="Controllers (wsis eval --controller NAME)")

@@ -12,9 +12,11 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from sb3_wsis.common.io import check_output_folder
+from sb3_wsis.controllers.registry import get_spec, make_team
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import UserError
 from sb3_wsis.evaluation.evaluate import Evaluation, TeamFactory, evaluate, write_new_run, write_run
+from sb3_wsis.hierarchical.saved_policy import load_policy
 from sb3_wsis.system.config import WSISConfig, load_config
 
 #: Where ``wsis eval`` writes its run folders unless given ``--out``.
@@ -51,14 +53,10 @@ def resolve_team(
     is given. It is read without unpickling unless ``trust_pickle``.
     """
     if controller is not None:
-        from sb3_wsis.controllers.registry import make_team
-
         cfg = load_config(config)
         make_team(controller, cfg, **options)  # fail now, not after the first day
         return controller, cfg, lambda: make_team(controller, cfg, **options)
     assert policy is not None
-    from sb3_wsis.hierarchical.saved_policy import load_policy
-
     if options:
         raise UserError("--option applies to baselines (--controller), not to --policy")
     team = load_policy(policy, trust_pickle=trust_pickle)
@@ -84,8 +82,6 @@ def baseline_names(spec: str, exclude: str) -> list[str]:
     """The baselines of ``--baselines`` (validated), without the evaluated controller itself."""
     if spec.strip().lower() in ("", "none"):
         return []
-    from sb3_wsis.controllers.registry import get_spec
-
     names = [n.strip() for n in spec.split(",") if n.strip()]
     for n in names:
         get_spec(n)
@@ -105,8 +101,6 @@ def run_eval(
     trust_pickle: bool = False,
 ) -> Path:
     """Everything ``wsis eval`` does; returns the run folder."""
-    from sb3_wsis.controllers.registry import make_team
-
     # Before any work: a folder that cannot be written should cost nothing.
     if out is not None:
         check_output_folder(out, "--out")
