@@ -20,8 +20,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from sb3_wsis.cli import main
 from sb3_wsis.errors import ConfigError, PolicyError
-from sb3_wsis.hierarchical import MADDPG, PAMADDPG, BilevelTrainer
-from sb3_wsis.training import load_experiment
+from sb3_wsis.hierarchical import BilevelTrainer
+from sb3_wsis.training import MADDPG, PAMADDPG, load_experiment
 
 #: A small, fast experiment: two-hour days, small networks.
 SMALL = {

@@ -32,7 +32,7 @@ def zoo(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
 
 def test_importing_the_package_registers_with_rl_zoo3() -> None:
     import sb3_wsis.rl_zoo
-    from sb3_wsis.hierarchical import PAMADDPG
+    from sb3_wsis.training import PAMADDPG
 
     sb3_wsis.rl_zoo.register()
     assert rl_zoo3.ALGOS["pama_ddpg"] is PAMADDPG

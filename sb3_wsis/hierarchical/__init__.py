@@ -1,7 +1,5 @@
 """The two-agent trainer (the seed's Algorithm 1) and the saved two-agent policy.
 
-- :class:`PAMADDPG`, :class:`MADDPG`: the trainer behind SB3's algorithm surface (``learn``
-  with callbacks, ``predict``, ``save``, ``load``);
 - :class:`BilevelTrainer`: PAMA-DDPG / MA-DDPG training of the upper (farm) and lower (battery)
   agents on one environment, with evaluation on validation days, atomic checkpoints, resume and
   a progress bar;
@@ -11,7 +9,6 @@
 """
 
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, build_agent
-from sb3_wsis.hierarchical.algorithm import MADDPG, PAMADDPG, BilevelAlgorithm
 from sb3_wsis.hierarchical.checkpoints import CheckpointStore
 from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
 from sb3_wsis.hierarchical.manual import UpdateGate
@@ -25,11 +22,8 @@ from sb3_wsis.hierarchical.trainer import (
 )
 
 __all__ = [
-    "MADDPG",
-    "PAMADDPG",
     "AgentLayout",
     "AgentSettings",
-    "BilevelAlgorithm",
     "BilevelLayout",
     "BilevelTrainer",
     "BilevelTrainingEnv",

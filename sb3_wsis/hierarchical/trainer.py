@@ -379,7 +379,7 @@ class BilevelTrainer(BaseTrainer):
         :param callback: an SB3 callback, called after every minute, once the minute's
             transitions are stored and the agents updated.
         :param callback_model: the model the callback is initialised with, once the agents'
-            loggers exist (:class:`~sb3_wsis.hierarchical.algorithm.BilevelAlgorithm`).
+            loggers exist (:class:`~sb3_wsis.training.algorithm.BilevelAlgorithm`).
         """
         self.total_timesteps = int(total_timesteps)
         loggers = self._loggers()

@@ -50,12 +50,13 @@ from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckA
 from stable_baselines3.common.utils import ConstantSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
-from sb3_wsis.errors import ConfigError
+from sb3_wsis.errors import ConfigError, PolicyError
 from sb3_wsis.hierarchical.agents import AgentSettings
 from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS, LoadedPolicy, check_compatible
 from sb3_wsis.hierarchical.saved_policy import load as load_saved
 from sb3_wsis.hierarchical.trainer import BilevelTrainer
 from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.training.zoo import load_experiment
 
 
 def env_config(env: gym.Env | VecEnv | str | None) -> WSISConfig | None:
@@ -163,8 +164,6 @@ class BilevelAlgorithm:
         if _trainer is not None:
             self.trainer = _trainer
             return
-        from sb3_wsis.training.zoo import load_experiment
-
         entry = {
             "algo": self.algo,
             "policy": policy,
@@ -396,8 +395,6 @@ class BilevelAlgorithm:
         :param kwargs: ``seed``; other SB3 overrides (``buffer_size``, ...) are ignored.
         :raise PolicyError: not a bi-level policy of this algorithm.
         """
-        from sb3_wsis.errors import PolicyError
-
         policy = load_saved(path, trust_pickle=True)
         manifest = policy.manifest or {}
         if policy.kind != "bilevel" or manifest.get("algo") not in (cls.algo, f"{cls.algo}_plus"):
