@@ -18,7 +18,13 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from sb3_wsis.errors import UserError
+from sb3_wsis.common.io import check_output_folder
+from sb3_wsis.common.yaml_io import load_yaml_text
+from sb3_wsis.errors import ConfigError, UserError
+from sb3_wsis.system.config import load_config
+
+# The commands import their implementations when they run, so that starting `wsis` does not
+# load what only another command needs (matplotlib for `plot`, the reproduction's machinery).
 
 app = typer.Typer(
     name="wsis",
@@ -66,7 +72,6 @@ def demo(
     """Run the plant on the four test days with no battery and print energy, profit, FS and VO."""
     from sb3_wsis.envs.days import DaySource
     from sb3_wsis.evaluation.runner import Team, play_day
-    from sb3_wsis.system.config import load_config
 
     cfg = load_config(config)
     source = DaySource(cfg, days)
@@ -101,9 +106,6 @@ _register_train()
 
 def _parse_options(pairs: list[str], what: str) -> dict[str, object]:
     """``key=value`` pairs to a mapping; values are read as YAML scalars (numbers, booleans)."""
-    from sb3_wsis.common.yaml_io import load_yaml_text
-    from sb3_wsis.errors import ConfigError
-
     out: dict[str, object] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
@@ -242,7 +244,6 @@ def reproduce_command(
     ] = None,
 ) -> None:
     """Reproduce the seed's section 4: comparison, completeness, PINN curves, robustness, figures."""
-    from sb3_wsis.common.io import check_output_folder
     from sb3_wsis.reproduce.command import reproduce, settings_for
 
     settings = settings_for(quick, seeds, robustness_seeds, preset, parts)

@@ -103,7 +103,7 @@ def test_a_training_stopped_by_a_signal_is_not_recorded_as_done_and_resumes(
     """A pool shutting down SIGTERMs its workers; the trainer then stops cleanly with a checkpoint
     and a final model, which must neither make the job count as finished nor stop the next
     attempt from resuming it."""
-    import sb3_wsis.training.run as run_module
+    import sb3_wsis.reproduce.tasks as tasks_module
     from sb3_wsis.hierarchical.checkpoints import CheckpointStore
     from sb3_wsis.reproduce.tasks import train_agent
 
@@ -119,7 +119,7 @@ def test_a_training_stopped_by_a_signal_is_not_recorded_as_done_and_resumes(
         (run / "sb3_wsis-WSISLower-v0.zip").write_bytes(b"a final model, saved on the stop too")
         return run
 
-    monkeypatch.setattr(run_module, "train", fake_train)
+    monkeypatch.setattr(tasks_module, "train", fake_train)
     with pytest.raises(RuntimeError, match="before its budget; rerun to resume"):
         train_agent(tmp_path, "pama_ddpg", "unused.yml", seed=0, minutes=240, f=5)
     result = train_agent(tmp_path, "pama_ddpg", "unused.yml", seed=0, minutes=240, f=5)

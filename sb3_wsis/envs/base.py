@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.days import DaySource, to_series
+from sb3_wsis.envs.rendering import render_frame
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.system.config import DT_HOURS, PRESETS, WSISConfig, load_config
 from sb3_wsis.system.plant import Plant
@@ -171,8 +172,6 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                 "render() without a render_mode: make the environment with render_mode='rgb_array'"
             )
             return None
-        from sb3_wsis.envs.rendering import render_frame  # matplotlib, only when drawing
-
         return render_frame(self, self._last_record, self._grid_power)
 
     @staticmethod

@@ -27,6 +27,7 @@ from typing import Any
 
 import pandas as pd
 
+from sb3_wsis.common.io import folder_error, write_folder, write_numbered_folder
 from sb3_wsis.common.versions import versions
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.data.days import WindDay
@@ -168,8 +169,6 @@ def write_run(
     :return: ``out``.
     :raise UserError: the folder cannot be written (a file, under a file, read-only).
     """
-    from sb3_wsis.common.io import folder_error, write_folder
-
     out = Path(out)
     try:
         return write_folder(out, _fill_run(evaluation, argv), RUN_MARKER)
@@ -182,8 +181,6 @@ def write_new_run(parent: Path, stem: str, evaluation: Evaluation, argv: Sequenc
 
     :raise UserError: ``parent`` cannot be written.
     """
-    from sb3_wsis.common.io import folder_error, write_numbered_folder
-
     try:
         return write_numbered_folder(Path(parent), stem, _fill_run(evaluation, argv))
     except OSError as exc:

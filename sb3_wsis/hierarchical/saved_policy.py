@@ -55,7 +55,11 @@ from sb3_wsis.common.versions import versions as package_versions
 from sb3_wsis.controllers.base import BaseController, Team
 from sb3_wsis.controllers.learned import PolicyController, expected_shapes
 from sb3_wsis.controllers.residual import ResidualController, ResidualSpec
+from sb3_wsis.envs.joint import WSISJointEnv
+from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.errors import ConfigError, PolicyError
+from sb3_wsis.hierarchical.checkpoints import CheckpointStore
+from sb3_wsis.hierarchical.normalization import find_vecnormalize, load_normalized
 from sb3_wsis.policies.centralised import LOCAL_KEY, CentralisedCriticPolicy, KeysExtractor
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
 from sb3_wsis.system.config import WSISConfig
@@ -375,9 +379,6 @@ class LoadedPolicy:
         """
         from stable_baselines3.common.monitor import Monitor
 
-        from sb3_wsis.envs.joint import WSISJointEnv
-        from sb3_wsis.envs.lower import WSISLowerEnv
-
         cfg = config or self.config
         if cfg is None:
             raise PolicyError(f"policy '{self.source}' has no manifest: give the config to play it on")
@@ -632,7 +633,6 @@ def resolve_policy_path(path: Path) -> Path:
         return finals[0]
     if (path / "best_model.zip").is_file():
         return path / "best_model.zip"
-    from sb3_wsis.hierarchical.checkpoints import CheckpointStore
 
     latest = CheckpointStore(path / "checkpoints").latest()
     if latest is not None:
@@ -674,8 +674,6 @@ def load(path: str | Path, *, trust_pickle: bool = False, weights_only: bool | N
     if policy.manifest is None:
         # A bare SB3 zip (loaded with the pickle loader): rl-zoo3 keeps its observation
         # normalisation beside it, and without it the model reads the wrong inputs.
-        from sb3_wsis.hierarchical.normalization import find_vecnormalize, load_normalized
-
         stats = find_vecnormalize(resolved)
         if stats is not None:
             (role,) = policy.agents

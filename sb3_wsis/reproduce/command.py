@@ -11,6 +11,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from sb3_wsis.common.versions import versions
 from sb3_wsis.errors import UserError
 from sb3_wsis.reproduce.jobs import Outcome, run_jobs, stored_outcomes
 from sb3_wsis.reproduce.plan import build_jobs
@@ -106,8 +107,6 @@ def reproduce(
 def environment() -> dict[str, str]:
     """Machine and package versions for the report."""
     import platform
-
-    from sb3_wsis.common.versions import versions
 
     packages = ("python", "sb3_wsis", "stable_baselines3", "torch", "gymnasium", "numpy", "scipy")
     machine = f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores"

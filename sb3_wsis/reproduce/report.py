@@ -20,6 +20,7 @@ from sb3_wsis.reproduce.jobs import Outcome
 from sb3_wsis.reproduce.plan import Variant, test_key, variants
 from sb3_wsis.reproduce.settings import BASELINES, BETA1_VALUES, CURVED, ETA_VALUES, LEARNED, Settings
 from sb3_wsis.reproduce.stats import Estimate, bootstrap_mean
+from sb3_wsis.system.config import load_config
 
 #: The seed's claims (section 4): comparison relative to MPC; completeness relative to complete.
 SEED_COMPARISON = {"pama_ddpg": {"total_profit": 1.11, "FS": 0.81, "VO": 0.78}}
@@ -271,6 +272,7 @@ def _metrics_json(name: str, preset: str, per_seed: Sequence[Mapping[str, Any]])
 def _bars(
     named: Mapping[str, Sequence[Mapping[str, Any]]], preset: str, baseline: str, path: Path
 ) -> list[Path]:
+    # matplotlib (through plotting) and pandas load only when a figure is drawn: the tables need neither.
     from sb3_wsis.plotting import plot_relative_bars, save_figure
 
     metrics = {n: _metrics_json(n, preset, rs) for n, rs in named.items() if rs}
@@ -281,6 +283,7 @@ def _bars(
 
 
 def _curve_figure(c: Collected, preset: str, path: Path) -> list[Path]:
+    # matplotlib (through plotting) and pandas load only when a figure is drawn: the tables need neither.
     from matplotlib.ticker import FuncFormatter, MaxNLocator
 
     from sb3_wsis.plotting import save_figure
@@ -313,6 +316,7 @@ def _curve_figure(c: Collected, preset: str, path: Path) -> list[Path]:
 def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
     """Fig. 8: PAMA-DDPG's battery over the 100 minutes of the low and high days where the
     no-battery plant breaks the threshold most."""
+    # matplotlib (through plotting) and pandas load only when a figure is drawn: the tables need neither.
     import pandas as pd
 
     from sb3_wsis.plotting import plot_day, save_figure
@@ -323,7 +327,6 @@ def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
         return []
     raw = pd.read_csv(run_folder(base) / "records.csv")
     records = pd.read_csv(run_folder(tests[0]) / "records.csv")
-    from sb3_wsis.system.config import load_config
 
     config = load_config(settings.preset)
     threshold = config.grid.ramp_limit + 1e-6
@@ -350,6 +353,7 @@ def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
 
 def figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
     """Every figure the collected results allow."""
+    # matplotlib (through plotting) and pandas load only when a figure is drawn: the tables need neither.
     import pandas as pd
 
     from sb3_wsis.plotting import plot_wind_profiles, save_figure

@@ -6,6 +6,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from sb3_wsis.errors import UserError
+from sb3_wsis.system.config import PRESETS
 
 #: The seed's fixed five-minute wind sequence of its PINN learning-curve test (section 4.4), m/s.
 SEED_SEQUENCE = (8.74, 7.32, 4.50, 10.39, 6.66)
@@ -82,7 +83,6 @@ class Settings:
         """
         if preset is None:
             return self
-        from sb3_wsis.system.config import PRESETS
 
         if preset not in PRESETS:
             raise UserError(f"--preset: '{preset}' is not a preset; allowed: {', '.join(PRESETS)}")

@@ -12,7 +12,15 @@ from typing import Any
 
 import numpy as np
 
+from sb3_wsis.controllers.registry import make_team
+from sb3_wsis.data.days import WindDay
+from sb3_wsis.envs.days import DaySource
+from sb3_wsis.evaluation.evaluate import evaluate, write_run
+from sb3_wsis.evaluation.runner import play_day
+from sb3_wsis.hierarchical.checkpoints import CheckpointStore, read_trainer_state
+from sb3_wsis.hierarchical.saved_policy import load_policy
 from sb3_wsis.system.config import WSISConfig, load_config
+from sb3_wsis.training.run import train
 
 
 def test_config(preset: str, overrides: Mapping[str, Any] | None, minutes: int) -> WSISConfig:
@@ -23,9 +31,6 @@ def test_config(preset: str, overrides: Mapping[str, Any] | None, minutes: int) 
 def _evaluate_and_write(
     out_dir: Path, name: str, cfg: WSISConfig, days: str, make_team: Any
 ) -> dict[str, Any]:
-    from sb3_wsis.envs.days import DaySource
-    from sb3_wsis.evaluation.evaluate import evaluate, write_run
-
     source = DaySource(cfg, days)
     ev = evaluate(cfg, [source.get(n) for n in source.names], make_team, name=name)
     write_run(out_dir / "run", ev, argv=["wsis", "reproduce"])
@@ -36,8 +41,6 @@ def eval_baseline(
     out_dir: Path, name: str, preset: str, days: str, minutes: int, overrides: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
     """Play a registry baseline on the test days and write its run folder."""
-    from sb3_wsis.controllers.registry import make_team
-
     cfg = test_config(preset, overrides, minutes)
     return _evaluate_and_write(out_dir, name, cfg, days, lambda: make_team(name, cfg))
 
@@ -52,9 +55,6 @@ def train_agent(
     params: Sequence[str] = (),
 ) -> dict[str, Any]:
     """Train one learned method with one seed into ``out_dir`` (the rl-zoo layout)."""
-    from sb3_wsis.hierarchical.checkpoints import CheckpointStore, read_trainer_state
-    from sb3_wsis.training.run import train
-
     steps = max(minutes // f if algo == "ddpg" else minutes, 1)  # ddpg counts f-minute decisions
     previous = sorted((out_dir / algo).glob("*_*")) if (out_dir / algo).is_dir() else []
     run = previous[-1] if previous else None
@@ -110,8 +110,6 @@ def eval_policy(
     deps: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Play the trained policy of the single dependency on the test days."""
-    from sb3_wsis.hierarchical.saved_policy import load_policy
-
     folder, trained = _trained(deps)
     policy = _best_policy(folder / trained["run"])
     cfg = test_config(preset, overrides, minutes)
@@ -125,8 +123,6 @@ def eval_policy(
 
 def sequence_day(config: WSISConfig, speeds: Sequence[float]) -> Any:
     """The seed's fixed wind sequence as a day, blowing along the row (its fixed direction)."""
-    from sb3_wsis.data.days import WindDay
-
     n = len(speeds)
     return WindDay(
         name="seed-sequence",
@@ -145,9 +141,6 @@ def pinn_curve(
 
     :return: per checkpoint: training step, reward (the objective, $), total profit ($), FS (MW).
     """
-    from sb3_wsis.evaluation.runner import play_day
-    from sb3_wsis.hierarchical.saved_policy import load_policy
-
     folder, trained = _trained(deps)
     cfg = load_config(preset, {"episode.minutes": len(speeds)})
     day = sequence_day(cfg, speeds)

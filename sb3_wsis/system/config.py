@@ -26,6 +26,7 @@ from typing import Any, Literal, get_args, get_origin, get_type_hints
 import yaml
 
 from sb3_wsis.common.csv_columns import parse_columns
+from sb3_wsis.common.io import atomic_write_text
 from sb3_wsis.common.yaml_io import brief, load_yaml_file
 from sb3_wsis.errors import ConfigError, DataError
 
@@ -776,7 +777,5 @@ def dump_config(config: WSISConfig, path: str | Path | None = None) -> str:
     """
     text = yaml.safe_dump(config.to_dict(resolved=True), sort_keys=False)
     if path is not None:
-        from sb3_wsis.common.io import atomic_write_text
-
         atomic_write_text(Path(path), text)
     return text

@@ -46,7 +46,7 @@ def pywake_farm(config: WSISConfig, turbine: TurbineModel) -> FarmEngine:
     farm = _PYWAKE_FARMS.get(key)
     if farm is not None:
         return farm
-    try:
+    try:  # py_wake is the optional hifi extra: imported only by a plant that runs on it
         import py_wake  # noqa: F401
 
         from sb3_wsis.physics.engines.pywake import PyWakeFarm

@@ -14,6 +14,7 @@ from typing import Annotated
 import typer
 
 from sb3_wsis.errors import UserError
+from sb3_wsis.training.run import train
 
 
 def train_command(
@@ -50,8 +51,6 @@ def train_command(
     ] = True,
 ) -> None:
     """Train ddpg, ma_ddpg or pama_ddpg from an rl-zoo style config into logs/<algo>/<Env>_<N>/."""
-    from sb3_wsis.training.run import train
-
     extra = list(ctx.args)
     bad = [a for a in extra if ":" not in a or a.startswith("-")]
     if bad:

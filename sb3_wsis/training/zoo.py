@@ -48,7 +48,7 @@ from sb3_wsis.hierarchical.agents import MODEL_KEYS, AgentSettings
 from sb3_wsis.hierarchical.noise import NOISE_TYPES
 from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS
 from sb3_wsis.hierarchical.shaping import SocShaping
-from sb3_wsis.policies.pinn_ddpg import PHYSICS_LOSSES
+from sb3_wsis.policies.pinn_ddpg import PHYSICS_LOSSES, PINNDDPG
 from sb3_wsis.system.config import PRESETS, WSISConfig
 
 #: Algorithm name to (environment id, kind).
@@ -306,8 +306,6 @@ def parse_agent(entry: Mapping[str, Any], where: str, role: str | None = None) -
     :param where: where they come from, for messages.
     :param role: ``upper`` or ``lower`` when the keys include that agent's section.
     """
-    from sb3_wsis.policies.pinn_ddpg import PINNDDPG
-
     allowed = (*AGENT_KEYS, *SECTION_KEYS) if role is not None else AGENT_KEYS
     kwargs: dict[str, Any] = {}
     for key, v in entry.items():
