@@ -258,9 +258,11 @@ def test_pywake_jensen_agrees_with_our_jensen(
     series = WindSeries(speed, np.full(minutes, direction), np.full(minutes, 300.0))
     a = play_plant(ours, series, alphas, 5)
     b = play_plant(theirs, series, alphas, 5)
-    np.testing.assert_allclose(b["turbine_speed"], a["turbine_speed"], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(b["alpha"], a["alpha"], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(b["P_W"], a["P_W"], rtol=1e-9, atol=1e-9)
+    # Two codes' own formulas for the same top-hat wake and overlap: they agree to the last
+    # digits except on a partial overlap at a rotor's edge, where 1.4e-8 m/s was once seen.
+    np.testing.assert_allclose(b["turbine_speed"], a["turbine_speed"], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(b["alpha"], a["alpha"], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(b["P_W"], a["P_W"], rtol=1e-8, atol=1e-7)
 
 
 # -- a whole day -------------------------------------------------------------------------------
