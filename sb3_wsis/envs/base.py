@@ -20,7 +20,8 @@ from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.days import DaySource, to_series
 from sb3_wsis.envs.rendering import render_frame
 from sb3_wsis.errors import ConfigError
-from sb3_wsis.system.config import DT_HOURS, PRESETS, WSISConfig, load_config
+from sb3_wsis.physics.battery import DT_HOURS
+from sb3_wsis.system.config import PRESETS, WSISConfig, load_config
 from sb3_wsis.system.plant import Plant
 from sb3_wsis.system.spaces import ActionScaling, ObservationScales, checked_vector
 

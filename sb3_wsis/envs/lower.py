@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
-from sb3_wsis.system.config import DT_HOURS
+from sb3_wsis.physics.battery import DT_HOURS
 from sb3_wsis.system.spaces import LOWER_OBS
 
 

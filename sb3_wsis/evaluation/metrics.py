@@ -24,8 +24,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from sb3_wsis.physics.battery import DT_HOURS
 from sb3_wsis.physics.grid import VO_TOLERANCE
-from sb3_wsis.system.config import DT_HOURS, WSISConfig
+from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.plant import PER_TURBINE_KEYS
 
 #: Metrics where a smaller value is better (for relative comparisons and reports).

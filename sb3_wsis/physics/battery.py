@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-#: One step in hours.
+#: One simulation step in hours (one minute): the package's only definition of it.
 DT_HOURS = 1.0 / 60.0
 
 

@@ -18,8 +18,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
+from sb3_wsis.physics.battery import DT_HOURS
 from sb3_wsis.plotting.common import PlotError, new_figure, set_title, styled
-from sb3_wsis.system.config import DT_HOURS
 
 #: Length of a day (minutes): the wind panels always span 24 h.
 MINUTES_PER_DAY = 1440

@@ -30,9 +30,6 @@ from sb3_wsis.common.io import atomic_write_text
 from sb3_wsis.common.yaml_io import brief, load_yaml_file
 from sb3_wsis.errors import ConfigError, DataError
 
-#: Length of one simulation step in hours (one minute).
-DT_HOURS = 1.0 / 60.0
-
 
 def _check(ok: bool, key: str, allowed: str, value: Any) -> None:
     if not ok:

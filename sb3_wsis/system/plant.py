@@ -32,13 +32,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sb3_wsis.errors import ActionError
-from sb3_wsis.physics.battery import Battery
+from sb3_wsis.physics.battery import DT_HOURS, Battery
 from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
 from sb3_wsis.physics.engines import FarmEngine
 from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import violation_penalty
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
-from sb3_wsis.system.config import DT_HOURS, WSISConfig
+from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.engines import pywake_farm
 from sb3_wsis.system.spaces import checked_vector
 
