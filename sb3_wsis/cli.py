@@ -60,6 +60,19 @@ ConfigOption = Annotated[
     str | None,
     typer.Option("--config", "-c", help="YAML config file or preset name (seed, realistic)."),
 ]
+ColumnsOption = Annotated[
+    str | None,
+    typer.Option(
+        "--columns",
+        help="Which header of a wind CSV is which column, e.g. speed=Spd_50m,direction=Dir_50m "
+        "(the config key data.columns).",
+    ),
+]
+
+
+def _columns(columns: str | None) -> dict[str, str]:
+    """``--columns`` as a config override (checked where the config is built)."""
+    return {} if columns is None else {"data.columns": columns}
 
 
 @app.command()
@@ -68,12 +81,13 @@ def demo(
     days: Annotated[
         str, typer.Option(help="Days: test, validation, names, ISO dates or a CSV path.")
     ] = "test",
+    columns: ColumnsOption = None,
 ) -> None:
     """Run the plant on the four test days with no battery and print energy, profit, FS and VO."""
     from sb3_wsis.envs.days import DaySource
     from sb3_wsis.evaluation.runner import Team, play_day
 
-    cfg = load_config(config)
+    cfg = load_config(config, _columns(columns))
     source = DaySource(cfg, days)
     table = Table(title=f"No battery, greedy inductions ({cfg.name} preset)")
     for col in ("day", "energy (MWh)", "profit ($)", "FS (MW)", "VO", "max ramp (MW/min)", "10-min viol."):
@@ -158,6 +172,7 @@ def eval_command(
         ),
     ] = False,
     list_controllers: Annotated[bool, typer.Option("--list", help="List the baselines and exit.")] = False,
+    columns: ColumnsOption = None,
 ) -> None:
     """Play a controller (a baseline or a saved policy) on days and report metrics."""
     from sb3_wsis.commands.eval import run_eval
@@ -188,6 +203,7 @@ def eval_command(
         options=_parse_options(option or [], "--option"),
         trust_pickle=trust_pickle,
         console=console,
+        overrides=_columns(columns),
     )
 
 

@@ -304,6 +304,15 @@ def test_days_of_a_csv_and_the_config_key(capsys):
         load_config("realistic", {"data.columns": "gust=Spd_50m"})
     assert main(["demo", "--days", f"{LIDAR}:2012-10-25"]) == 2  # the heights are ambiguous
     assert "choose one with data.columns" in capsys.readouterr().err
+    # The command line says the same with --columns.
+    assert (
+        main(["demo", "--days", f"{LIDAR}:2012-10-25", "--columns", "speed=Spd_50m,direction=Dir_50m"]) == 0
+    )
+    assert "2012-10-25" in capsys.readouterr().out
+    argv = ["eval", "--controller", "ramp-limiter", "--days", f"{LIDAR}:2012-10-25", "--baselines", "none"]
+    assert main([*argv, "--columns", "speed=Spd_40m,direction=Dir_40m", "--format", "json"]) == 0
+    assert main([*argv, "--columns", "gust=Spd_40m"]) == 2
+    assert "data.columns: unknown column gust" in capsys.readouterr().err
 
 
 def test_the_command_line_prints_a_warning_as_one_line(capsys, tmp_path):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -46,14 +47,17 @@ def resolve_team(
     config: str | None,
     options: dict[str, Any],
     trust_pickle: bool = False,
+    overrides: Mapping[str, Any] | None = None,
 ) -> tuple[str, WSISConfig, TeamFactory]:
     """The team's name, the config it plays and a factory of fresh teams.
 
     A policy plays on the config it was trained with (with whole-day episodes) unless ``config``
-    is given. It is read without unpickling unless ``trust_pickle``.
+    is given. It is read without unpickling unless ``trust_pickle``. ``overrides`` (dotted keys,
+    e.g. ``data.columns`` from ``--columns``) apply to either.
     """
+    overrides = dict(overrides or {})
     if controller is not None:
-        cfg = load_config(config)
+        cfg = load_config(config, overrides)
         make_team(controller, cfg, **options)  # fail now, not after the first day
         return controller, cfg, lambda: make_team(controller, cfg, **options)
     assert policy is not None
@@ -62,12 +66,12 @@ def resolve_team(
     team = load_policy(policy, trust_pickle=trust_pickle)
     trained = team.extra.get("config")
     if config is not None:
-        cfg = load_config(config)
+        cfg = load_config(config, overrides)
     elif trained is not None:
         # Its training config, but whole days: training episodes may be shorter (quick configs).
-        cfg = trained.replace(**{"episode.minutes": 1440})
+        cfg = trained.replace(**{"episode.minutes": 1440, **overrides})
     else:
-        cfg = load_config(None)
+        cfg = load_config(None, overrides)
     team = load_policy(policy, config=cfg, trust_pickle=trust_pickle)
     name = team.name or Path(policy).stem
     return name, cfg, lambda: team
@@ -99,6 +103,7 @@ def run_eval(
     options: dict[str, Any],
     console: Console,
     trust_pickle: bool = False,
+    overrides: Mapping[str, Any] | None = None,
 ) -> Path:
     """Everything ``wsis eval`` does; returns the run folder."""
     # Before any work: a folder that cannot be written should cost nothing.
@@ -106,7 +111,7 @@ def run_eval(
         check_output_folder(out, "--out")
     else:
         check_output_folder(DEFAULT_PARENT, "the default run folder (give --out)")
-    name, cfg, factory = resolve_team(controller, policy, config, options, trust_pickle)
+    name, cfg, factory = resolve_team(controller, policy, config, options, trust_pickle, overrides)
     normalization = factory().extra.get("normalization") if policy is not None else None
     if normalization is not None and fmt != "json":
         console.print(f"observations normalised with {normalization} (the run's VecNormalize statistics)")
