@@ -29,10 +29,10 @@ def test_config(preset: str, overrides: Mapping[str, Any] | None, minutes: int) 
 
 
 def _evaluate_and_write(
-    out_dir: Path, name: str, cfg: WSISConfig, days: str, make_team: Any
+    out_dir: Path, name: str, cfg: WSISConfig, days: str, team_factory: Any
 ) -> dict[str, Any]:
     source = DaySource(cfg, days)
-    ev = evaluate(cfg, [source.get(n) for n in source.names], make_team, name=name)
+    ev = evaluate(cfg, [source.get(n) for n in source.names], team_factory, name=name)
     write_run(out_dir / "run", ev, argv=["wsis", "reproduce"])
     return {"run": "run", "days": ev.per_day, "mean": ev.mean}
 
