@@ -50,6 +50,17 @@ def resolve_config(config: ConfigLike, overrides: Mapping[str, Any] | None = Non
 class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Base class of the WSIS environments.
 
+    **Episode end.** An episode is one day (``episode.minutes``, 1440 by default, from minute 0
+    or a drawn start): it ends by truncation at its last minute (``truncated`` True), never by
+    termination (``terminated`` is always False: a day's end is a time limit, not a terminal
+    state, so a critic bootstraps through it). The final observation repeats the last minute's
+    wind (there is no next minute), with the level's other columns as the minute left them.
+
+    **Starting state.** ``reset(seed=...)`` draws a training day and its turbulence from the
+    environment's generator (``days="train"``), or plays the next fixed day (``validation``,
+    ``test``, dates, a CSV); ``options`` may name a ``day`` and a ``start`` minute. The battery
+    starts at ``battery.e_initial``; the plant ran at greedy inductions before the episode.
+
     :param config: config, preset name, YAML path or mapping (default: the realistic preset).
     :param days: the days to play, see :class:`~sb3_wsis.envs.days.DaySource`.
     :param config_overrides: dotted keys applied to the config, e.g. ``{"reward.beta1": 1}``.

@@ -24,16 +24,7 @@ class WSISUpperEnv(WSISEnv):
     The battery inside is driven by ``lower`` (default idle) every minute.
     ``info`` is the last minute's record, with all ``f`` records under ``records``.
 
-    **Episode end.** An episode is one day (``episode.minutes``, 1440 by default, from minute 0
-    or a drawn start): it ends by truncation at its last minute (``truncated`` True), never by
-    termination (``terminated`` is always False: a day's end is a time limit, not a terminal
-    state, so a critic bootstraps through it). The final observation repeats the last minute's
-    wind (there is no next minute), with the level's other columns as the minute left them.
-
-    **Starting state.** ``reset(seed=...)`` draws a training day and its turbulence from the
-    environment's generator (``days="train"``), or plays the next fixed day (``validation``,
-    ``test``, dates, a CSV); ``options`` may name a ``day`` and a ``start`` minute. The battery
-    starts at ``battery.e_initial``; the plant ran at greedy inductions before the episode.
+    Episode end and starting state: :class:`~sb3_wsis.envs.base.WSISEnv`.
 
     :param lower: the lower-level controller (or a wrapped learned lower policy).
     """
