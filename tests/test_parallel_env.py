@@ -21,7 +21,11 @@ WINDY = {"day": "moderate-2", "start": 600}
 
 
 def test_the_pettingzoo_parallel_api_test_passes() -> None:
-    parallel_api_test(parallel_env(days="test", config_overrides=SHORT), num_cycles=200)
+    from sb3_wsis.envs import parallel_env as by_convention  # PettingZoo's naming
+
+    env = by_convention(days="test", config_overrides=SHORT)
+    assert env.observation_space("farm") is env.observation_space("farm")
+    parallel_api_test(env, num_cycles=200)
 
 
 def test_with_greedy_inductions_it_is_the_battery_environment() -> None:
@@ -112,11 +116,7 @@ def test_the_parameter_sharing_example_trains() -> None:
     assert model.num_timesteps >= 256
     first = example.train(steps=256, seed=1, minutes=60)
     again = example.train(steps=256, seed=1, minutes=60)
-    for a, b in zip(first.policy.parameters(), again.policy.parameters(), strict=True):
-        assert th_equal(a, b)  # same seed, same result
-
-
-def th_equal(a, b) -> bool:
     import torch as th
 
-    return bool(th.equal(a, b))
+    for a, b in zip(first.policy.parameters(), again.policy.parameters(), strict=True):
+        assert th.equal(a, b)  # same seed, same result

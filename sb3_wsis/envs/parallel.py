@@ -23,7 +23,6 @@ charge and the grid power against its allowed band, as every WSIS environment's 
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
@@ -110,12 +109,10 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
             BATTERY: (self._env.observation_space, self._env.action_space),
         }
 
-    @functools.cache  # noqa: B019 (PettingZoo asks for the same object each call)
     def observation_space(self, agent: str) -> gym.Space:
-        """The agent's observation space."""
+        """The agent's observation space (the same object at every call, as PettingZoo asks)."""
         return self._spaces[agent][0]
 
-    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> gym.Space:
         """The agent's action space."""
         return self._spaces[agent][1]
