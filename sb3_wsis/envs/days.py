@@ -63,8 +63,9 @@ class DaySource:
         self.training = isinstance(days, str) and days == "train"
         self._days: list[WindDay] = []
         if self.training:
+            # Read (and for a user's CSV, split) once: every episode draws from it.
+            cat = self._catalog = catalog_of(config.data.record, config.data.columns)
             # With the measured direction, days of the failed vane cannot be played.
-            cat = catalog_of(config.data.record, config.data.columns)
             measured = config.data.direction == "measured"
             self._pool = list(cat.train_days_with_direction if measured else cat.train_days)
             if not self._pool:
@@ -111,7 +112,7 @@ class DaySource:
             date = self._pool[int(rng.integers(len(self._pool)))]
             data = self.config.data
             day = build_day(
-                catalog_of(self.config.data.record, self.config.data.columns),
+                self._catalog,
                 date,
                 method=data.interpolation,
                 turbulence=data.turbulence,

@@ -34,9 +34,7 @@ def render_frame(
     :param height: frame height in pixels.
     :return: an ``(height, width, 3)`` uint8 array.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    # An Agg canvas of its own: no pyplot, so no global backend to switch for each frame.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
