@@ -42,8 +42,8 @@ def test_registered_ids_train_on_the_reward_settings_that_learn(env_id: str) -> 
         load_config("seed", {**defaults, "reward.scale": 1.0})
     )
     plain = load_config("realistic")
-    assert gym.make(env_id, config=plain).unwrapped.config == plain
-    assert gym.spec(env_id).entry_point and plain.reward.scale == 1.0
+    assert plain.reward.scale == 1.0  # the preset itself is unchanged ...
+    assert gym.make(env_id, config=plain).unwrapped.config == plain  # ... and a config object is kept
 
 
 @pytest.mark.parametrize("cls", [WSISLowerEnv, WSISUpperEnv, WSISJointEnv])

@@ -141,6 +141,17 @@ def test_settings_and_cli_mistakes(capsys: pytest.CaptureFixture[str]) -> None:
     )
 
 
+def test_every_zoo_config_trains_on_the_preset_the_plan_assumes() -> None:
+    # build_jobs passes env_kwargs.config only for other presets than ZOO_PRESET.
+    import yaml
+
+    from sb3_wsis.reproduce.settings import ZOO_PRESET
+
+    for path in sorted((Path(__file__).resolve().parents[1] / "zoo_configs").glob("*.yml")):
+        entry = yaml.safe_load(path.read_text())["default"]
+        assert entry["env_kwargs"]["config"] == ZOO_PRESET, path.name
+
+
 def test_parts_and_presets_choose_the_jobs() -> None:
     every = build_jobs(QUICK)
     only = build_jobs(replace(QUICK, parts=("comparison",)))
