@@ -24,7 +24,7 @@ coincide. The direction bins stay the planning model's, so both rules switch at 
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,10 +74,18 @@ def uncapped_farm(config: WSISConfig) -> Farm:
     return farm
 
 
-def _model_farm(config: WSISConfig, model: Model) -> FarmEngine:
-    """The uncapped farm the optimisation of ``model`` runs on, cached."""
+def _checked_model(model: object) -> Model:
+    """``model`` if it is one of :data:`MODELS`.
+
+    :raise ConfigError: any other value (names the allowed ones).
+    """
     if model not in MODELS:
         raise ConfigError(f"wake-aware upper level: model must be one of {', '.join(MODELS)}, got {model!r}")
+    return cast(Model, model)
+
+
+def _model_farm(config: WSISConfig, model: Model) -> FarmEngine:
+    """The uncapped farm the optimisation of ``model`` runs on, cached."""
     key = _farm_key(config, model)
     farm = _FARMS.get(key)
     if farm is None:
@@ -110,6 +118,7 @@ def optimal_inductions(
     :param model: ``planning`` (the Jensen model, Eqs. 5-6) or ``plant`` (the plant's engine).
     :return: one induction per turbine, in ``[0, 1/2]``; never worse than greedy on that model.
     """
+    model = _checked_model(model)
     planning = uncapped_farm(config)
     b = int(planning.table.bin_of(direction))
     per_bin = _CACHE.setdefault(_key(config, reference_speed, model), {})
@@ -179,12 +188,8 @@ class WakeSteeringUpper(BaseController):
         super().__init__()
         if not 0 < reference_speed <= 40:
             raise ConfigError(f"reference_speed: must be in (0, 40] m/s, got {reference_speed!r}")
-        if model not in MODELS:
-            raise ConfigError(
-                f"wake-aware upper level: model must be one of {', '.join(MODELS)}, got {model!r}"
-            )
         self.reference_speed = float(reference_speed)
-        self.model: Model = model
+        self.model = _checked_model(model)
         self._actions: dict[int, NDArray[np.float32]] = {}
 
     def reset(self, context: EpisodeContext) -> None:

@@ -17,6 +17,7 @@ A subclass gives :attr:`models` (role -> model, the clock's model under :attr:`c
 
 from __future__ import annotations
 
+import importlib.util
 import random
 from collections.abc import Mapping
 from pathlib import Path
@@ -37,8 +38,6 @@ from sb3_wsis.system.config import WSISConfig
 
 def log_formats(verbose: int) -> list[str]:
     """SB3 logger formats of a run folder: CSV always, TensorBoard when installed, stdout when verbose."""
-    import importlib.util
-
     formats = ["csv"]
     # SB3's TensorBoard writer needs the tensorboard package; CSV alone otherwise.
     if importlib.util.find_spec("tensorboard") is not None:
