@@ -1,7 +1,7 @@
 """rl-zoo3 as a client: the project's algorithms in rl-zoo3's table, and a launcher.
 
 :func:`register` adds ``pinn_ddpg`` (:class:`~sb3_wsis.policies.PINNDDPG`, one agent),
-``ma_ddpg`` and ``pama_ddpg`` (:class:`~sb3_wsis.training.MADDPG`,
+``ma_ddpg``, ``pama_ddpg`` and ``pama_ddpg_plus`` (:class:`~sb3_wsis.training.MADDPG`,
 :class:`~sb3_wsis.training.PAMADDPG`) to ``rl_zoo3.ALGOS``, with rl-zoo3's TD3 sampler and
 converter for ``--optimize``. Importing :mod:`sb3_wsis` calls it when rl-zoo3 is already
 imported (the ``--gym-packages sb3_wsis`` path), and never imports rl-zoo3 itself.
@@ -31,6 +31,7 @@ ALGORITHMS = {
     "pinn_ddpg": "sb3_wsis.policies.pinn_ddpg:PINNDDPG",
     "ma_ddpg": "sb3_wsis.training.algorithm:MADDPG",
     "pama_ddpg": "sb3_wsis.training.algorithm:PAMADDPG",
+    "pama_ddpg_plus": "sb3_wsis.training.algorithm:PAMADDPGPlus",
 }
 #: rl-zoo3's scripts the launcher runs (``python -m sb3_wsis.rl_zoo <script>``).
 SCRIPTS = {"train": "rl_zoo3.train:train", "enjoy": "rl_zoo3.enjoy:enjoy"}

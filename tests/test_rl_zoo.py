@@ -36,7 +36,19 @@ def test_importing_the_package_registers_with_rl_zoo3() -> None:
 
     sb3_wsis.rl_zoo.register()
     assert rl_zoo3.ALGOS["pama_ddpg"] is PAMADDPG
-    assert {"pinn_ddpg", "ma_ddpg"} <= set(rl_zoo3.ALGOS)
+    assert {"pinn_ddpg", "ma_ddpg", "pama_ddpg_plus"} <= set(rl_zoo3.ALGOS)
+    # Every bi-level zoo config is what rl-zoo3's -conf hands its algorithm's class.
+    import yaml
+
+    for path in sorted((REPO / "zoo_configs").glob("*_quick.yml")):
+        entry = yaml.safe_load(path.read_text())["default"]
+        if entry["algo"] == "ddpg":
+            continue  # stock DDPG: our run keys are not its arguments (docs/learning.md)
+        hyperparams = {k: v for k, v in entry.items() if k not in ("n_timesteps", "env_kwargs")}
+        model = rl_zoo3.ALGOS[entry["algo"]](
+            hyperparams.pop("policy"), "sb3_wsis/WSISLower-v0", **hyperparams
+        )
+        assert model.algo == entry["algo"]
     from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
 
     assert "pama_ddpg" in HYPERPARAMS_SAMPLER

@@ -9,7 +9,7 @@
 - :func:`train_command`: the typer signature that :mod:`sb3_wsis.cli` registers.
 """
 
-from sb3_wsis.training.algorithm import MADDPG, PAMADDPG, BilevelAlgorithm
+from sb3_wsis.training.algorithm import MADDPG, PAMADDPG, BilevelAlgorithm, PAMADDPGPlus
 from sb3_wsis.training.cli import train_command
 from sb3_wsis.training.run import train
 from sb3_wsis.training.single import SingleAgentTrainer
@@ -21,6 +21,7 @@ __all__ = [
     "PAMADDPG",
     "BilevelAlgorithm",
     "Experiment",
+    "PAMADDPGPlus",
     "SingleAgentTrainer",
     "load_experiment",
     "train",

@@ -144,6 +144,8 @@ class BilevelAlgorithm:
 
     #: The algorithm's name in configs and manifests.
     algo: ClassVar[str] = "pama_ddpg"
+    #: The algorithms whose saved policies :meth:`load` takes.
+    loads: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,
@@ -397,7 +399,7 @@ class BilevelAlgorithm:
         """
         policy = load_saved(path, trust_pickle=True)
         manifest = policy.manifest or {}
-        if policy.kind != "bilevel" or manifest.get("algo") not in (cls.algo, f"{cls.algo}_plus"):
+        if policy.kind != "bilevel" or manifest.get("algo") not in cls.loads:
             raise PolicyError(
                 f"policy '{path}': a {manifest.get('algo', policy.kind)} policy, not {cls.algo}; "
                 "load it with the class of its algorithm"
@@ -424,6 +426,8 @@ class PAMADDPG(BilevelAlgorithm):
     (Eqs. 35-40; ``omega_f`` > 0, default from the zoo configs' keys)."""
 
     algo: ClassVar[str] = "pama_ddpg"
+    # A PAMA-DDPG+ bundle is the same two agents: PAMA-DDPG loads it too.
+    loads: ClassVar[tuple[str, ...]] = ("pama_ddpg", "pama_ddpg_plus")
 
     def __init__(self, policy: str = "CentralisedCriticPolicy", env: Any = None, **kwargs: Any) -> None:
         if "_trainer" not in kwargs:
@@ -434,10 +438,19 @@ class PAMADDPG(BilevelAlgorithm):
         super().__init__(policy, env, **kwargs)
 
 
+class PAMADDPGPlus(PAMADDPG):
+    """PAMA-DDPG+ (``zoo_configs/pama_ddpg_plus.yml``, docs/learning.md): PAMA-DDPG posed as
+    residual agents with TD3's critics, under its own name so its configs and bundles say so."""
+
+    algo: ClassVar[str] = "pama_ddpg_plus"
+    loads: ClassVar[tuple[str, ...]] = ("pama_ddpg_plus",)
+
+
 class MADDPG(BilevelAlgorithm):
     """MA-DDPG: the same two agents with centralised critics and no physics term."""
 
     algo: ClassVar[str] = "ma_ddpg"
+    loads: ClassVar[tuple[str, ...]] = ("ma_ddpg",)
 
 
-__all__ = ["MADDPG", "PAMADDPG", "BilevelAlgorithm", "env_config"]
+__all__ = ["MADDPG", "PAMADDPG", "BilevelAlgorithm", "PAMADDPGPlus", "env_config"]
