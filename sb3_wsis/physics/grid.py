@@ -1,4 +1,8 @@
-"""Power to the grid and the fluctuation rule, seed Eqs. (17)-(18) and (23)-(24)."""
+"""Power to the grid and the fluctuation rule, seed Eqs. (17)-(18) and (23)-(24).
+
+Powers in MW; a fluctuation is the change of the grid power over one minute (MW per minute).
+The scalar functions take and return Python floats: they sit on the plant's hot path.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,24 @@ from numpy.typing import ArrayLike, NDArray
 #: Tolerance (MW) of the violation count, Eq. (42): a plan that sits exactly on the threshold
 #: (as an LP's optimum does) must not count as a violation through rounding.
 VO_TOLERANCE = 1e-6
+
+
+def grid_power(p_wind: float, p_battery: float) -> float:
+    """Power to the grid ``P_G = P_W - P_B`` (MW), Eq. (17).
+
+    :param p_wind: farm power P_W (MW).
+    :param p_battery: battery power P_B (MW, positive charges).
+    """
+    return p_wind - p_battery
+
+
+def fluctuation(p_grid: float, p_grid_prev: float) -> float:
+    """One minute's grid power fluctuation ``P_FG = |P_G(t) - P_G(t-1)|`` (MW), Eq. (18).
+
+    :param p_grid: P_G of the minute (MW).
+    :param p_grid_prev: P_G of the minute before (MW).
+    """
+    return abs(p_grid - p_grid_prev)
 
 
 def violation_penalty(fluctuation: float, threshold: float, nu: float) -> float:
@@ -31,7 +53,8 @@ def violation_penalty_array(fluctuation: ArrayLike, threshold: float, nu: float)
 
 
 def fluctuations(p_grid: ArrayLike, p_grid_initial: float) -> NDArray[np.float64]:
-    """P_FG of every minute, Eq. (18), given the grid power before the first minute.
+    """P_FG of every minute, Eq. (18), given the grid power before the first minute
+    (:func:`fluctuation` of a whole series).
 
     :param p_grid: P_G per minute (MW).
     :param p_grid_initial: P_G of the minute before the first one (MW).

@@ -8,8 +8,9 @@ over the records it writes. Each minute ``t``:
    minute's free stream: per-turbine speed, effective induction and power, P_W (Eqs. 1-6, 16);
 2. the requested battery power is projected onto the power limits and the energy window
    (Eqs. 8-9), the energy is updated (Eq. 7) and discharge is charged K_deg (Eq. 13);
-3. ``P_G = P_W - P_B`` (Eq. 17), ``P_FG = |P_G(t) - P_G(t-1)|`` (Eq. 18), the violation penalty
-   P_VG (Eqs. 23-24) and the revenue ``Pr * P_G * dt`` (Eq. 14).
+3. ``P_G = P_W - P_B`` (Eq. 17), ``P_FG = |P_G(t) - P_G(t-1)|`` (Eq. 18) and the violation
+   penalty P_VG (Eqs. 23-24), from :mod:`sb3_wsis.physics.grid`, and the revenue
+   ``Pr * P_G * dt`` (Eq. 14).
 
 Before the first minute the plant is assumed in steady operation with an idle battery at the
 inductions commanded for minute 0: ``P_G(-1) = P_W(0)``.
@@ -36,7 +37,7 @@ from sb3_wsis.physics.battery import DT_HOURS, Battery
 from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
 from sb3_wsis.physics.engines import FarmEngine
 from sb3_wsis.physics.farm import Farm, FarmState
-from sb3_wsis.physics.grid import violation_penalty
+from sb3_wsis.physics.grid import fluctuation, grid_power, violation_penalty
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.engines import pywake_farm
@@ -333,8 +334,8 @@ class Plant:
             raise ActionError(f"battery power request must be finite, got {p_request!r}")
         p_b, violation = self.battery.project(self.energy, p_req)
         self.energy = self.battery.next_energy(self.energy, p_b)
-        p_g = p_w - p_b
-        p_fg = abs(p_g - self.p_grid_prev)
+        p_g = grid_power(p_w, p_b)
+        p_fg = fluctuation(p_g, self.p_grid_prev)
         price = self._price[t]
         # Copies: a user may keep or modify every record (Gymnasium's checker insists).
         alpha = block.alpha[row].copy()
