@@ -20,7 +20,7 @@ from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.days import DaySource, to_series
 from sb3_wsis.envs.rendering import render_frame
 from sb3_wsis.errors import ConfigError
-from sb3_wsis.physics.battery import DT_HOURS
+from sb3_wsis.physics.rewards import LowerRevenue, lower_reward, upper_reward
 from sb3_wsis.system.config import PRESETS, WSISConfig, load_config
 from sb3_wsis.system.plant import Plant
 from sb3_wsis.system.spaces import ActionScaling, ObservationScales, checked_vector
@@ -101,6 +101,8 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.f = self.config.episode.f
         r = self.config.reward
         self._beta1, self._beta2, self._kappa, self._scale = r.beta1, r.beta2, r.kappa, r.scale
+        # Only the battery environment reads reward.lower_revenue: the joint agent controls P_W.
+        self._lower_revenue: LowerRevenue = "grid"
         self.context: EpisodeContext | None = None
 
     # -- observations ---------------------------------------------------------------------------
@@ -129,23 +131,34 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     # -- rewards -----------------------------------------------------------------------------
     def lower_reward(self, record: Mapping[str, Any]) -> float:
-        """Reward of the battery agent for one minute, Eqs. (28)-(29), scaled.
+        """Reward of the battery agent for one minute, Eqs. (28)-(29), scaled
+        (:func:`~sb3_wsis.physics.rewards.lower_reward` of the minute's record).
 
         ``Pr * P_G * dt - C_deg - beta1 * P_VG - beta2 * G_L``: Eq. (28)'s
         ``-[C_deg + Pr (P_B - P_W)]`` with the price term in dollars of the minute.
         """
-        return self._scale * (
-            record["revenue"] - record["C_deg"] - self._beta1 * record["P_VG"] - self._beta2 * record["G_L"]
+        return lower_reward(
+            record["revenue"],
+            record["C_deg"],
+            record["P_VG"],
+            record["G_L"],
+            beta1=self._beta1,
+            beta2=self._beta2,
+            scale=self._scale,
+            lower_revenue=self._lower_revenue,
+            price=record["price"],
+            p_wind=record["P_W"],
         )
 
     def upper_reward(self, record: Mapping[str, Any]) -> float:
-        """One minute's share of the farm agent's reward, Eqs. (26)-(27), scaled.
+        """One minute's share of the farm agent's reward, Eqs. (26)-(27), scaled
+        (:func:`~sb3_wsis.physics.rewards.upper_reward` of the minute's record).
 
         ``Pr * P_W * dt`` of the minute minus ``kappa`` times the induction clipping distance,
         which the plant reports (``G_U``) on the record of the decision's minute; summed over a
         decision's ``f`` minutes it is Eq. (26).
         """
-        return self._scale * (record["price"] * record["P_W"] * DT_HOURS - self._kappa * record["G_U"])
+        return upper_reward(record["price"], record["P_W"], record["G_U"], self._kappa, self._scale)
 
     # -- episodes ------------------------------------------------------------------------------
     def reset(

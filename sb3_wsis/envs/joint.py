@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import EpisodeContext
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.physics.rewards import induction_penalty
 from sb3_wsis.system.spaces import JOINT_OBS
 
 
@@ -74,7 +75,7 @@ class WSISJointEnv(WSISEnv):
             records.append(record)
             if plant.done:
                 break
-        reward -= self._scale * self._kappa * distance
+        reward -= induction_penalty(distance, self._kappa, self._scale)
         last = records[-1]
         self._p_w_prev = last["P_W"]
         self._last_wind = (last["wind_speed"], last["wind_direction"], last["price"])

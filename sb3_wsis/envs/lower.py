@@ -11,7 +11,6 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
-from sb3_wsis.physics.battery import DT_HOURS
 from sb3_wsis.system.spaces import LOWER_OBS
 
 
@@ -20,7 +19,8 @@ class WSISLowerEnv(WSISEnv):
 
     Observation (normalised, :mod:`sb3_wsis.system.spaces`): ``[U, phi, Pr, P_G(t-1), P_W(t), soc]``.
     Action: one value in [-1, 1] mapped to ``[-P_dis_max, P_ch_max]`` MW, then projected onto the
-    battery's power and energy limits. Reward: Eqs. (28)-(29) (:meth:`WSISEnv.lower_reward`).
+    battery's power and energy limits. Reward: Eqs. (28)-(29) (:meth:`WSISEnv.lower_reward`), with
+    ``reward.lower_revenue: battery`` without the farm's revenue.
     The inductions come from ``upper`` (default greedy ``cos(yaw)/3``), which decides every ``f``
     minutes on the upper observation, before the battery acts in that minute.
 
@@ -42,16 +42,9 @@ class WSISLowerEnv(WSISEnv):
     ) -> None:
         super().__init__(config, days, config_overrides, learning_defaults, render_mode)
         self.upper = self._inner(upper, GreedyUpper, "upper")
-        self._battery_revenue = self.config.reward.lower_revenue == "battery"
+        self._lower_revenue = self.config.reward.lower_revenue
         self.observation_space = self._obs_space(len(LOWER_OBS))
         self.action_space = self._box(1, 1.0)
-
-    def lower_reward(self, record: Mapping[str, Any]) -> float:
-        """Eqs. (28)-(29); with ``reward.lower_revenue = battery`` without the farm's revenue."""
-        reward = super().lower_reward(record)
-        if self._battery_revenue:
-            reward -= self._scale * record["price"] * record["P_W"] * DT_HOURS
-        return reward
 
     def _start(self, context: EpisodeContext) -> NDArray[np.float32]:
         self.upper.reset(context)

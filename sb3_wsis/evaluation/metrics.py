@@ -1,7 +1,8 @@
 """Metrics of a played episode, computed from its per-minute record alone.
 
 Everything here reads only the columns of the record (the ``info`` names of the environments),
-so the same numbers can be recomputed by anyone from a run folder's ``records.csv``.
+so the same numbers can be recomputed by anyone from a run folder's ``records.csv``. Profit and
+penalty are :mod:`sb3_wsis.physics.rewards`'s, the formulas of the rewards the agents learn from.
 
 - total profit, Eq. (14): revenue ``sum Pr P_G dt`` minus degradation ``sum C_deg``;
 - penalty: ``sum beta1 P_VG + beta2 G_L`` (the lower reward's penalty terms, Eqs. 28-29);
@@ -26,6 +27,7 @@ import pandas as pd
 
 from sb3_wsis.physics.battery import DT_HOURS
 from sb3_wsis.physics.grid import VO_TOLERANCE
+from sb3_wsis.physics.rewards import lower_penalty, profit
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.plant import PER_TURBINE_KEYS
 
@@ -82,18 +84,18 @@ def episode_metrics(
     e_b = frame["E_B"].to_numpy(dtype=np.float64)
     revenue = float(frame["revenue"].sum())
     degradation = float(frame["C_deg"].sum())
-    penalty = float(r.beta1 * frame["P_VG"].sum() + r.beta2 * frame["G_L"].sum())
+    penalty = float(lower_penalty(frame["P_VG"].sum(), frame["G_L"].sum(), r.beta1, r.beta2))
     window = rolling_range(frame["P_G"].to_numpy(dtype=np.float64), g.window_minutes)
     at_limit = (np.abs(e_b - b.e_min) <= 1e-6) | (np.abs(e_b - b.e_max) <= 1e-6)
     out = {
         "minutes": len(frame),
         "energy_mwh": float(frame["P_W"].sum() * dt),
         "grid_energy_mwh": float(frame["P_G"].sum() * dt),
-        "total_profit": revenue - degradation,
+        "total_profit": profit(revenue, degradation),
         "revenue": revenue,
         "degradation_cost": degradation,
         "penalty": penalty,
-        "objective": revenue - degradation - penalty,
+        "objective": profit(revenue, degradation) - penalty,
         "FS": float(p_fg.sum()),
         "VO": int(np.count_nonzero(p_fg > g.ramp_limit + VO_TOLERANCE)),
         "max_ramp": float(p_fg.max()) if len(p_fg) else 0.0,

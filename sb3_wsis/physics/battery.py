@@ -23,7 +23,8 @@ class Projection(NamedTuple):
 
     :param power: the applied power (MW).
     :param violation: ``|requested - applied|`` (MW); the G_L penalty of Eq. (29) is twice this
-        (Eq. 29 counts the excess once in each of its two absolute values).
+        (Eq. 29 counts the excess once in each of its two absolute values), see
+        :func:`sb3_wsis.physics.rewards.battery_limit_penalty`.
     """
 
     power: float

@@ -29,6 +29,7 @@ from sb3_wsis.common.csv_columns import parse_columns
 from sb3_wsis.common.io import atomic_write_text
 from sb3_wsis.common.yaml_io import brief, load_yaml_file
 from sb3_wsis.errors import ConfigError, DataError
+from sb3_wsis.physics.rewards import LowerRevenue
 
 
 def _check(ok: bool, key: str, allowed: str, value: Any) -> None:
@@ -352,7 +353,8 @@ class GridConfig(_Section):
 
 @dataclass(frozen=True)
 class RewardConfig(_Section):
-    """Weights of the agents' rewards (seed Eqs. 26-29, Table 1).
+    """Weights of the agents' rewards (seed Eqs. 26-29, Table 1), which
+    :mod:`sb3_wsis.physics.rewards` computes.
 
     :param beta1: weight of the violation penalty P_VG in the lower reward ($/MW), seed 5.
     :param beta2: weight of the battery safety penalty G_L ($/MW), seed 10.
@@ -372,7 +374,7 @@ class RewardConfig(_Section):
     beta2: float = 10.0
     kappa: float = 10.0
     scale: float = 1.0
-    lower_revenue: Literal["grid", "battery"] = "grid"
+    lower_revenue: LowerRevenue = "grid"
 
     def validate(self, prefix: str) -> None:
         for name in ("beta1", "beta2", "kappa"):

@@ -9,8 +9,8 @@ over the records it writes. Each minute ``t``:
 2. the requested battery power is projected onto the power limits and the energy window
    (Eqs. 8-9), the energy is updated (Eq. 7) and discharge is charged K_deg (Eq. 13);
 3. ``P_G = P_W - P_B`` (Eq. 17), ``P_FG = |P_G(t) - P_G(t-1)|`` (Eq. 18) and the violation
-   penalty P_VG (Eqs. 23-24), from :mod:`sb3_wsis.physics.grid`, and the revenue
-   ``Pr * P_G * dt`` (Eq. 14).
+   penalty P_VG (Eqs. 23-24), from :mod:`sb3_wsis.physics.grid`; the revenue ``Pr * P_G * dt``
+   (Eq. 14) and the battery's safety penalty G_L (Eq. 29), from :mod:`sb3_wsis.physics.rewards`.
 
 Before the first minute the plant is assumed in steady operation with an idle battery at the
 inductions commanded for minute 0: ``P_G(-1) = P_W(0)``.
@@ -38,6 +38,7 @@ from sb3_wsis.physics.degradation import degradation_coefficient, degradation_co
 from sb3_wsis.physics.engines import FarmEngine
 from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import fluctuation, grid_power, violation_penalty
+from sb3_wsis.physics.rewards import battery_limit_penalty, revenue
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.engines import pywake_farm
@@ -355,11 +356,11 @@ class Plant:
             "P_FG": p_fg,
             "E_B": self.energy,
             "soc": self.energy / self._capacity,
-            "revenue": price * p_g * DT_HOURS,
+            "revenue": revenue(price, p_g),
             "C_deg": degradation_cost(self.k_deg, p_b, DT_HOURS),
             "P_VG": violation_penalty(p_fg, self._ramp, self._nu),
             "P_B_request": p_req,
-            "G_L": 2.0 * violation,
+            "G_L": battery_limit_penalty(violation),
             "G_U": self._pending_gu,
             "alpha_command": self.alpha_command.copy(),
         }
