@@ -18,6 +18,7 @@ from sb3_wsis.physics import (
     rated_induction,
     turbine_power,
 )
+from sb3_wsis.physics.turbine import NOMINAL_SPEED, nominal_power
 
 RATED = TurbineModel(100.0, 1.2, 0.95, 0.0, 3.0, 25.0, rated_power=2.5)
 SEED = TurbineModel(100.0, 1.2, 0.95, 0.0, 3.0, 25.0)
@@ -75,3 +76,28 @@ def test_rated_induction_solves_the_cubic(u: float, rated: float) -> None:
     else:
         assert 0.0 <= a <= 1 / 3 + 1e-12
         assert float(disk_power(u, a, model)) == pytest.approx(rated, rel=1e-9)
+
+
+def test_nominal_power_by_hand() -> None:
+    # Seed disk: 0.95 * 0.5 * 1.2 * (pi 50^2) * 16/27 * 12^3 W = 4.584212 MW a turbine, and
+    # 27.505272 MW for the six of Table 1; rated turbines: 6 x 2.5 = 15 MW.
+    one = 0.95 * 0.5 * 1.2 * math.pi * 2500 * 16 / 27 * 1728 / 1e6
+    assert nominal_power(SEED) == pytest.approx(one, rel=1e-12)
+    assert nominal_power(SEED, 6) == pytest.approx(27.505272, abs=1e-6)
+    assert nominal_power(RATED, 6) == 15.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.floats(10.0, 200.0),
+    st.floats(0.5, 2.9),
+    st.floats(0.01, 1.5),
+    st.floats(-45.0, 45.0),
+    st.integers(1, 20),
+)
+def test_nominal_power_is_the_unwaked_disk_at_12_m_s_and_greedy_induction(
+    diameter: float, rho: float, power_scale: float, yaw_deg: float, count: int
+) -> None:
+    model = TurbineModel(diameter, rho, power_scale, math.radians(yaw_deg), 3.0, 25.0)
+    disk = count * float(disk_power(NOMINAL_SPEED, model.greedy_induction, model))
+    assert nominal_power(model, count) == pytest.approx(disk, rel=1e-12)

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sb3_wsis.physics import Farm, TurbineModel, overlap_fraction, pair_geometry, wake_coefficients
+from sb3_wsis.physics.wake import wake_deficit, waked_speed
 
 # The reference's disk: no power scale, no rating, no cut-in/out in the way.
 DISK = TurbineModel(diameter=100.0, air_density=1.2, power_scale=1.0, yaw=0.0, cut_in=0.0, cut_out=100.0)
@@ -134,3 +135,19 @@ def test_vectorised_block_equals_minute_by_minute() -> None:
     for t in range(50):
         one = farm.evaluate(speed[t : t + 1], direction[t], alpha)
         np.testing.assert_allclose(block.power[t], one.power[0], rtol=1e-12, atol=1e-15)
+
+
+def test_the_deficit_and_the_waked_speed_by_hand() -> None:
+    # T1's second turbine, 5 D behind the first (a = 1/3, k = 0.08): c = (D / (D + 2 k 5 D))^2
+    # = 1 / 1.8^2, so the deficit is 2/3 / 3.24 = 0.2057613 (Eq. 6) and the speed
+    # 8 (1 - 0.2057613) = 6.3539095 m/s (Eq. 5), the reference's 6.35391.
+    coef = np.array([1 / 1.8**2])
+    deficit = wake_deficit(np.array([1 / 3]), coef, "rss")
+    assert float(deficit) == pytest.approx(2 / 3 / 3.24, rel=1e-12)
+    assert waked_speed(8.0, float(deficit)) == pytest.approx(6.3539095, abs=1e-7)
+    # Two equal deficits of 0.1: RSS sqrt(0.02) = 0.1414214, linear 0.2, max 0.1.
+    alpha, both = np.array([0.25, 0.25]), np.array([0.2, 0.2])
+    assert float(wake_deficit(alpha, both, "rss")) == pytest.approx(0.02**0.5, rel=1e-12)
+    assert float(wake_deficit(alpha, both, "linear")) == pytest.approx(0.2, rel=1e-12)
+    assert float(wake_deficit(alpha, both, "max")) == pytest.approx(0.1, rel=1e-12)
+    np.testing.assert_array_equal(waked_speed(np.array([8.0, 10.0]), np.array([0.0, 0.5])), [8.0, 5.0])

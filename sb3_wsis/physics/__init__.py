@@ -31,6 +31,7 @@ from sb3_wsis.physics.turbine import (
     clip_induction,
     disk_power,
     effective_induction,
+    nominal_power,
     power_coefficient,
     rated_induction,
     turbine_power,
@@ -41,6 +42,8 @@ from sb3_wsis.physics.wake import (
     overlap_fraction,
     pair_geometry,
     wake_coefficients,
+    wake_deficit,
+    waked_speed,
 )
 
 __all__ = [
@@ -66,6 +69,7 @@ __all__ = [
     "lifetime_throughput",
     "lower_penalty",
     "lower_reward",
+    "nominal_power",
     "overlap_fraction",
     "pair_geometry",
     "power_coefficient",
@@ -77,4 +81,6 @@ __all__ = [
     "violation_penalty",
     "violation_penalty_array",
     "wake_coefficients",
+    "wake_deficit",
+    "waked_speed",
 ]

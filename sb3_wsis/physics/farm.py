@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sb3_wsis.physics.turbine import TurbineModel, disk_power, effective_induction
-from sb3_wsis.physics.wake import Combination, Overlap, WakeTable, combine_deficits
+from sb3_wsis.physics.wake import Combination, Overlap, WakeTable, wake_deficit, waked_speed
 
 
 @dataclass(frozen=True)
@@ -87,15 +87,13 @@ class Farm:
             if single:
                 j = int(self.table.order[bins[0], rank])
                 coef = self.table.coef[bins[0], :, j]  # (n,)
-                deficit = combine_deficits(2.0 * a_eff * coef, self.combination, axis=1)
-                u_j = u_inf * (1.0 - deficit)
+                u_j = waked_speed(u_inf, wake_deficit(a_eff, coef, self.combination, axis=1))
                 a_eff[:, j] = effective_induction(u_j, cmd[:, j], self.turbine)
                 u_rot[:, j] = u_j
             else:
                 j_t = self.table.order[bins, rank]  # (T,)
                 coef = self.table.coef[bins, :, j_t]  # (T, n)
-                deficit = combine_deficits(2.0 * a_eff * coef, self.combination, axis=1)
-                u_j = u_inf * (1.0 - deficit)
+                u_j = waked_speed(u_inf, wake_deficit(a_eff, coef, self.combination, axis=1))
                 a_eff[rows, j_t] = effective_induction(u_j, cmd[rows, j_t], self.turbine)
                 u_rot[rows, j_t] = u_j
         return FarmState(alpha=a_eff, speed=u_rot, power=disk_power(u_rot, a_eff, self.turbine))
@@ -130,10 +128,10 @@ class Farm:
                     a_eff[upstream],
                     history[np.minimum(idx, max(n_hist - 1, 0)), upstream] if n_hist else a_eff[upstream],
                 )
-                deficit = float(combine_deficits(2.0 * a_up * coef[upstream], self.combination))
+                deficit = float(wake_deficit(a_up, coef[upstream], self.combination))
             else:
                 deficit = 0.0
-            u_rot[j] = speed * (1.0 - deficit)
+            u_rot[j] = waked_speed(speed, deficit)
             a_eff[j] = float(effective_induction(u_rot[j], cmd[j], self.turbine))
         power = disk_power(u_rot, a_eff, self.turbine)
         return FarmState(alpha=a_eff[None], speed=u_rot[None], power=power[None])

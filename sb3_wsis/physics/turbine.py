@@ -15,6 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 #: Feasible range of the axial induction factor (seed, after Eq. 4).
 INDUCTION_MIN = 0.0
 INDUCTION_MAX = 0.5
+#: Free-stream speed (m/s) at which the seed's uncapped disk is given its nominal power.
+NOMINAL_SPEED = 12.0
 
 
 @dataclass(frozen=True)
@@ -44,10 +46,14 @@ class TurbineModel:
         return math.cos(self.yaw)
 
     @property
+    def area(self) -> float:
+        """Swept rotor area A_r (m^2), Eq. (1)."""
+        return math.pi * self.diameter**2 / 4.0
+
+    @property
     def disk_constant(self) -> float:
         """``power_scale * 0.5 * rho * A / 1e6``: power (MW) per unit Cp per (m/s)^3."""
-        area = math.pi * self.diameter**2 / 4.0
-        return self.power_scale * 0.5 * self.air_density * area / 1e6
+        return self.power_scale * 0.5 * self.air_density * self.area / 1e6
 
     @property
     def greedy_induction(self) -> float:
@@ -89,6 +95,25 @@ def disk_power(speed: ArrayLike, alpha: ArrayLike, model: TurbineModel) -> NDArr
     """
     u = np.asarray(speed, dtype=np.float64)
     return model.disk_constant * power_coefficient(alpha, model.cos_yaw) * u**3
+
+
+def nominal_power(model: TurbineModel, count: int = 1) -> float:
+    """Nominal power (MW) of ``count`` turbines, the farm's capacity.
+
+    ``count`` times the rated power; for the seed's uncapped disk, the power of ``count``
+    unwaked disks at :data:`NOMINAL_SPEED` and the greedy induction ``cos(yaw)/3``, where
+    ``Cp = 16 cos(yaw)^3 / 27`` is Eq. (3) at its maximum: ``power_scale 0.5 rho A Cp U^3``
+    (Eq. 1).
+
+    :param model: turbine constants.
+    :param count: number of turbines.
+    """
+    if model.rated_power is not None:
+        return count * model.rated_power
+    # Cp's maximum in closed form and the products in this order, not :func:`disk_power`'s: the
+    # capacity scales every power of the observations, and trained policies hold its last bit.
+    cp = 16.0 * model.cos_yaw**3 / 27.0
+    return count * model.power_scale * 0.5 * model.air_density * model.area * cp * NOMINAL_SPEED**3 / 1e6
 
 
 def rated_induction(speed: ArrayLike, model: TurbineModel) -> NDArray[np.float64]:

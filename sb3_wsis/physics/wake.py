@@ -1,7 +1,8 @@
 """Jensen (Park) top-hat wake, seed Eqs. (5)-(6), over arbitrary layouts and wind directions.
 
 A turbine ``i`` with induction ``a_i`` removes the fraction ``d_ij = 2 a_i c_ij`` of the free
-stream at a turbine ``j`` downstream, where ``c_ij = (D / (D + 2 k x_ij))^2`` times the share of
+stream at a turbine ``j`` downstream (:func:`wake_deficit`), which then sees
+``U_j = U_inf (1 - d_j)`` (:func:`waked_speed`), where ``c_ij = (D / (D + 2 k x_ij))^2`` times the share of
 ``j``'s rotor inside the wake (1 or 0 at the hub point, the seed's rule, or the exact area
 fraction). Deficits are relative to the free stream, as in Eq. (5) and in FLORIS's and
 PyWake's NOJ; several deficits combine by root sum of squares (Katic et al. 1986), linear sum
@@ -14,13 +15,15 @@ so the coefficients are tabulated once per direction bin: a direction change cos
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Combination = Literal["rss", "linear", "max"]
 Overlap = Literal["hub", "area"]
+#: A speed or deficit: one number, or an array of them.
+Value = TypeVar("Value", float, NDArray[np.float64])
 
 
 def downstream_vector(direction_deg: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -114,6 +117,30 @@ def combine_deficits(deficits: NDArray[np.float64], how: Combination, axis: int 
     if how == "max":
         return deficits.max(axis=axis)
     raise ValueError(f"combination must be 'rss', 'linear' or 'max', got {how!r}")
+
+
+def wake_deficit(
+    alpha: NDArray[np.float64], coef: NDArray[np.float64], how: Combination, axis: int = -1
+) -> NDArray[np.float64]:
+    """Deficit at a turbine, a fraction of the free stream: its upstream turbines' deficits
+    ``2 a_i c_ij`` (Eq. 6) combined (:func:`combine_deficits`).
+
+    :param alpha: effective inductions of the upstream turbines.
+    :param coef: their coefficients ``c_ij`` at the turbine (:func:`wake_coefficients`),
+        broadcast against ``alpha``.
+    :param how: ``rss``, ``linear`` or ``max``.
+    :param axis: axis over upstream turbines.
+    """
+    return combine_deficits(2.0 * alpha * coef, how, axis=axis)
+
+
+def waked_speed(u_inf: Value, deficit: Value) -> Value:
+    """Speed at a rotor in the wakes, ``U = U_inf (1 - u_deficit)`` (m/s), Eq. (5).
+
+    :param u_inf: free-stream speed U_inf (m/s).
+    :param deficit: the rotor's combined deficit (:func:`wake_deficit`).
+    """
+    return u_inf * (1.0 - deficit)
 
 
 class WakeTable:

@@ -30,6 +30,7 @@ from sb3_wsis.common.io import atomic_write_text
 from sb3_wsis.common.yaml_io import brief, load_yaml_file
 from sb3_wsis.errors import ConfigError, DataError
 from sb3_wsis.physics.rewards import LowerRevenue
+from sb3_wsis.physics.turbine import TurbineModel, nominal_power
 
 
 def _check(ok: bool, key: str, allowed: str, value: Any) -> None:
@@ -83,10 +84,17 @@ class TurbineConfig(_Section):
         if self.rated_power is not None:
             _check(self.rated_power > 0, f"{prefix}.rated_power", "> 0 MW or null", self.rated_power)
 
-    @property
-    def area(self) -> float:
-        """Swept rotor area A_r (m^2)."""
-        return math.pi * self.diameter**2 / 4.0
+    def model(self) -> TurbineModel:
+        """The physics' turbine constants of this section (yaw converted to radians)."""
+        return TurbineModel(
+            diameter=self.diameter,
+            air_density=self.air_density,
+            power_scale=self.power_scale,
+            yaw=math.radians(self.yaw),
+            cut_in=self.cut_in,
+            cut_out=self.cut_out,
+            rated_power=self.rated_power,
+        )
 
 
 @dataclass(frozen=True)
@@ -579,14 +587,10 @@ class WSISConfig(_Section):
         """Power scale of the farm (MW), used to normalise observations.
 
         The nameplate capacity (n x rated power) when turbines are rated; for the seed's
-        uncapped actuator disk, the farm's no-wake power at 12 m/s with ``a = cos(yaw)/3``.
+        uncapped actuator disk, the farm's no-wake power at 12 m/s with ``a = cos(yaw)/3``
+        (:func:`~sb3_wsis.physics.turbine.nominal_power`).
         """
-        t = self.turbine
-        if t.rated_power is not None:
-            return self.n_turbines * t.rated_power
-        c = math.cos(math.radians(t.yaw))
-        cp = 16.0 * c**3 / 27.0
-        return self.n_turbines * t.power_scale * 0.5 * t.air_density * t.area * cp * 12.0**3 / 1e6
+        return nominal_power(self.turbine.model(), self.n_turbines)
 
 
 def _type_name(tp: Any) -> str:

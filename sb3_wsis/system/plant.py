@@ -96,16 +96,7 @@ class WindSeries:
 
 def turbine_model(config: WSISConfig) -> TurbineModel:
     """The turbine constants of a config (yaw converted to radians)."""
-    t = config.turbine
-    return TurbineModel(
-        diameter=t.diameter,
-        air_density=t.air_density,
-        power_scale=t.power_scale,
-        yaw=math.radians(t.yaw),
-        cut_in=t.cut_in,
-        cut_out=t.cut_out,
-        rated_power=t.rated_power,
-    )
+    return config.turbine.model()
 
 
 def build_farm(config: WSISConfig) -> FarmEngine:

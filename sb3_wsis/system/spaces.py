@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sb3_wsis.errors import ActionError
+from sb3_wsis.physics.turbine import NOMINAL_SPEED
 from sb3_wsis.system.config import WSISConfig
 
 #: Lower (battery) agent: the seed's ``[U, phi, Pr, P_G(t-1), P_W(t)]`` (section 3.2.2) plus the
@@ -73,7 +74,8 @@ class ObservationScales:
         """Scales of a config (see the module docstring)."""
         power = config.capacity
         # The uncapped seed disk can exceed its 12 m/s "capacity" up to (cut_out/12)^3 times.
-        peak = 1.0 if config.turbine.rated_power is not None else (config.turbine.cut_out / 12.0) ** 3
+        uncapped = (config.turbine.cut_out / NOMINAL_SPEED) ** 3
+        peak = 1.0 if config.turbine.rated_power is not None else uncapped
         bat = (config.battery.p_charge_max + config.battery.p_discharge_max) / power
         return cls(
             wind=config.turbine.cut_out,
