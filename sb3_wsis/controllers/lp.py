@@ -449,8 +449,6 @@ class BatteryLP:
         method: str,
     ) -> LPPlan:
         """A plan with its objective computed by the environment's formulas, not the LP's."""
-        # Imported here: sb3_wsis.evaluation imports the environments, which import controllers.
-
         dt = self.dt
         p_grid = prog.w - charge + discharge
         p_fg = fluctuations(p_grid, prog.p_grid_prev)
