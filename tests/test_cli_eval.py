@@ -18,7 +18,7 @@ import yaml
 from sb3_wsis.cli import main
 from sb3_wsis.envs.base import resolve_config
 from sb3_wsis.hierarchical import AgentSettings
-from sb3_wsis.hierarchical.saved_policy import EMBEDDED_MANIFEST
+from sb3_wsis.hierarchical.saved_policy.manifest import EMBEDDED_MANIFEST
 from sb3_wsis.training.single import SingleAgentTrainer
 
 

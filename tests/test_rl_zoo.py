@@ -104,7 +104,7 @@ def test_wsis_eval_applies_a_runs_vecnormalize(tmp_path: Path, capsys: pytest.Ca
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from sb3_wsis.hierarchical.normalization import NormalizedPredictor
-    from sb3_wsis.hierarchical.saved_policy import load
+    from sb3_wsis.hierarchical.saved_policy.loading import load
 
     conf = tmp_path / "td3.yml"
     conf.write_text(

@@ -19,7 +19,7 @@ from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.errors import PolicyError
 from sb3_wsis.evaluation.runner import play_day
 from sb3_wsis.hierarchical import AgentSettings, BilevelTrainer, load, load_policy
-from sb3_wsis.hierarchical.saved_policy import MANIFEST_NAME
+from sb3_wsis.hierarchical.saved_policy.manifest import MANIFEST_NAME
 from sb3_wsis.policies import PINNDDPG
 from sb3_wsis.training.single import SingleAgentTrainer
 

@@ -17,7 +17,7 @@ from sb3_wsis.controllers.registry import get_spec, make_team
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import UserError
 from sb3_wsis.evaluation.evaluate import Evaluation, TeamFactory, evaluate, write_new_run, write_run
-from sb3_wsis.hierarchical.saved_policy import load_policy
+from sb3_wsis.hierarchical.saved_policy.loading import load_policy
 from sb3_wsis.system.config import WSISConfig, load_config
 
 #: Where ``wsis eval`` writes its run folders unless given ``--out``.

@@ -14,7 +14,9 @@ from sb3_wsis.hierarchical.evaluation import ValidationEvaluator
 from sb3_wsis.hierarchical.manual import UpdateGate
 from sb3_wsis.hierarchical.noise import GaussianNoise, OrnsteinUhlenbeckNoise, make_noise
 from sb3_wsis.hierarchical.observations import AgentLayout, BilevelLayout
-from sb3_wsis.hierarchical.saved_policy import LoadedPolicy, check_compatible, load, load_policy, save_policy
+from sb3_wsis.hierarchical.saved_policy.loaded_policy import LoadedPolicy, check_compatible
+from sb3_wsis.hierarchical.saved_policy.loading import load, load_policy
+from sb3_wsis.hierarchical.saved_policy.saving import save_policy
 from sb3_wsis.hierarchical.trainer import (
     BilevelTrainer,
     BilevelTrainingEnv,

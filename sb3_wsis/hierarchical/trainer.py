@@ -63,7 +63,8 @@ from sb3_wsis.hierarchical.manual import (
 )
 from sb3_wsis.hierarchical.observations import BilevelLayout, induction_names
 from sb3_wsis.hierarchical.progress import TrainingProgress
-from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, save_policy
+from sb3_wsis.hierarchical.saved_policy.manifest import agent_entry, build_manifest
+from sb3_wsis.hierarchical.saved_policy.saving import save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG, PhysicsSpec
 from sb3_wsis.system.spaces import LOWER_OBS

@@ -18,7 +18,7 @@ from sb3_wsis.envs.days import DaySource
 from sb3_wsis.evaluation.evaluate import evaluate, write_run
 from sb3_wsis.evaluation.runner import play_day
 from sb3_wsis.hierarchical.checkpoints import CheckpointStore, read_trainer_state
-from sb3_wsis.hierarchical.saved_policy import load_policy
+from sb3_wsis.hierarchical.saved_policy.loading import load_policy
 from sb3_wsis.system.config import WSISConfig, load_config
 from sb3_wsis.training.run import train
 

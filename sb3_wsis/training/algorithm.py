@@ -24,7 +24,7 @@ What maps to what:
   ``EvalCallback``, ``CheckpointCallback`` and ``StopTrainingOnNoModelImprovement`` use.
 - :meth:`predict` answers for the battery agent on the lower environment's observation, with the
   learned farm agent inside that environment as its upper controller (:meth:`make_env`), as
-  :meth:`LoadedPolicy.predict <sb3_wsis.hierarchical.saved_policy.LoadedPolicy.predict>` does.
+  :meth:`LoadedPolicy.predict <sb3_wsis.hierarchical.saved_policy.loaded_policy.LoadedPolicy.predict>` does.
 - :meth:`save` / :meth:`load`: the two-agent bundle of ``wsis train`` (``wsis eval --policy``
   plays it). ``load`` uses SB3's full (pickle) loader, as ``DDPG.load`` does: load only files
   you trust. Replay buffers and generator states are not in the bundle; an exact resume is
@@ -50,10 +50,11 @@ from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckA
 from stable_baselines3.common.utils import ConstantSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
+from sb3_wsis.common.activations import ACTIVATIONS
 from sb3_wsis.errors import ConfigError, PolicyError
 from sb3_wsis.hierarchical.agents import AgentSettings
-from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS, LoadedPolicy, check_compatible
-from sb3_wsis.hierarchical.saved_policy import load as load_saved
+from sb3_wsis.hierarchical.saved_policy.loaded_policy import LoadedPolicy, check_compatible
+from sb3_wsis.hierarchical.saved_policy.loading import load as load_saved
 from sb3_wsis.hierarchical.trainer import BilevelTrainer
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.training.zoo import load_experiment

@@ -31,7 +31,8 @@ from sb3_wsis.hierarchical.checkpoints import (
 from sb3_wsis.hierarchical.manual import episode_count
 from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.progress import TrainingProgress
-from sb3_wsis.hierarchical.saved_policy import agent_entry, build_manifest, joint_action_layout, save_policy
+from sb3_wsis.hierarchical.saved_policy.manifest import agent_entry, build_manifest, joint_action_layout
+from sb3_wsis.hierarchical.saved_policy.saving import save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG
 from sb3_wsis.system.config import WSISConfig

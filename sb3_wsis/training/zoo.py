@@ -40,13 +40,13 @@ from typing import Any
 
 from stable_baselines3.common.utils import LinearSchedule
 
+from sb3_wsis.common.activations import ACTIVATIONS
 from sb3_wsis.common.yaml_io import load_yaml_file, load_yaml_text
 from sb3_wsis.controllers.residual import ResidualSpec
 from sb3_wsis.envs.base import resolve_config
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.hierarchical.agents import MODEL_KEYS, AgentSettings
 from sb3_wsis.hierarchical.noise import NOISE_TYPES
-from sb3_wsis.hierarchical.saved_policy import ACTIVATIONS
 from sb3_wsis.hierarchical.shaping import SocShaping
 from sb3_wsis.policies.pinn_ddpg import PHYSICS_LOSSES, PINNDDPG
 from sb3_wsis.system.config import PRESETS, WSISConfig
