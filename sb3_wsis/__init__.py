@@ -5,11 +5,11 @@ Importing the package registers the Gymnasium environments ``sb3_wsis/WSIS-v0``,
 """
 
 import sys
-from pathlib import Path
 
+from sb3_wsis.common.versions import package_version
 from sb3_wsis.registration import register_envs
 
-__version__ = (Path(__file__).parent / "version.txt").read_text().strip()
+__version__ = package_version()
 
 register_envs()
 if "rl_zoo3" in sys.modules:
