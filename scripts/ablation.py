@@ -27,7 +27,8 @@ import numpy as np
 from rich.console import Console
 
 from sb3_wsis.reproduce.jobs import Job, Outcome, run_jobs
-from sb3_wsis.reproduce.report import estimate, fmt, ratio_of_means
+from sb3_wsis.reproduce.markdown import fmt
+from sb3_wsis.reproduce.tables import estimate, ratio_of_means
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = "sb3_wsis.reproduce.tasks"

@@ -26,10 +26,14 @@ from sb3_wsis.errors import UserError
 from sb3_wsis.evaluation.evaluate import evaluate, write_run
 from sb3_wsis.plotting import (
     PlotError,
+    SeedCurve,
     aggregate_seeds,
+    busiest_window,
     controller_colours,
     load_evaluation_run,
     load_training_log,
+    mean_over_seeds,
+    plot_checkpoint_curves,
     plot_command,
     plot_day,
     plot_learning_curves,
@@ -373,6 +377,44 @@ def test_aggregate_seeds_bad_input() -> None:
         aggregate_seeds([(np.array([0.0, 1.0]), np.zeros(2)), (np.array([2.0, 3.0]), np.zeros(2))])
     with pytest.raises(PlotError, match=r"unknown band 'iqr'; choose from std, minmax"):
         aggregate_seeds([(np.array([0.0]), np.zeros(1))], "iqr")
+
+
+def test_busiest_window_counts_ramps_above_the_limit_as_vo_does() -> None:
+    p_fg = np.zeros(300)
+    p_fg[150:160] = 4.0  # ten violations
+    p_fg[20:40] = 3.0 + 1e-7  # on the limit within VO's tolerance: not violations
+    assert busiest_window(p_fg, ramp_limit=3.0) == (60, 100)  # the earliest window holding all ten
+    assert busiest_window(p_fg, ramp_limit=3.0, minutes=5) == (150, 5)
+    assert busiest_window(p_fg[:40], ramp_limit=2.0) == (0, 40)  # cut to the day; a lower limit counts them
+
+
+def test_mean_over_seeds_averages_each_day_then_the_days() -> None:
+    seeds = [
+        {"days": {"low": {"FS": 1.0, "VO": 2.0}, "high": {"FS": 3.0, "VO": 4.0}}},
+        {"days": {"low": {"FS": 2.0, "VO": 2.0}, "high": {"FS": 6.0, "VO": 8.0}}},
+    ]
+    got = mean_over_seeds("pama_ddpg", "seed", seeds)
+    assert got["days"] == {"low": {"FS": 1.5, "VO": 2.0}, "high": {"FS": 4.5, "VO": 6.0}}
+    assert got["mean"] == {"FS": 3.0, "VO": 4.0}
+    assert (got["controller"], got["preset"], got["relative"]) == ("pama_ddpg", "seed", {})
+
+
+def test_checkpoint_curves_one_panel_per_key_with_the_seed_counts() -> None:
+    steps = np.array([0.0, 4000.0, 8000.0])
+    curve = SeedCurve(
+        steps, np.array([1.0, 2.0, 3.0]), np.array([0.5, 1.5, 2.5]), np.array([1.5, 2.5, 3.5]), 3
+    )
+    curves = {"pama_ddpg": {"reward": curve, "profit": curve, "FS": curve}, "ma_ddpg": {"reward": curve}}
+    fig = plot_checkpoint_curves(curves, "Checkpoints", preset="seed")
+    reward, profit, fs = fig.axes
+    assert [ax.get_ylabel() for ax in fig.axes] == ["reward ($)", "total profit ($)", "FS (MW)"]
+    assert [line.get_label() for line in reward.get_lines()] == ["pama_ddpg (3 seeds)", "ma_ddpg (3 seeds)"]
+    assert len(profit.get_lines()) == len(fs.get_lines()) == 1  # ma_ddpg has no profit curve
+    np.testing.assert_array_equal(reward.get_lines()[0].get_ydata(), [1.0, 2.0, 3.0])
+    assert sum(isinstance(c, PolyCollection) for c in reward.collections) == 2  # a band per method
+    colours = controller_colours(curves)
+    assert reward.get_lines()[1].get_color() == colours["ma_ddpg"]
+    assert "Checkpoints" in fig.get_suptitle() and "seed" in fig.get_suptitle()
 
 
 def test_progress_gaps_and_evaluations(logs: Path) -> None:

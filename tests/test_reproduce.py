@@ -15,8 +15,8 @@ from rich.console import Console
 from sb3_wsis.cli import main
 from sb3_wsis.reproduce.command import reproduce, settings_for
 from sb3_wsis.reproduce.plan import build_jobs
-from sb3_wsis.reproduce.report import convergence
 from sb3_wsis.reproduce.settings import FULL, QUICK, Settings
+from sb3_wsis.reproduce.tables import convergence
 
 SMOKE = Settings(
     name="smoke",

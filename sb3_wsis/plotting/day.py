@@ -19,12 +19,17 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
 from sb3_wsis.physics.battery import DT_HOURS
+from sb3_wsis.physics.grid import VO_TOLERANCE
 from sb3_wsis.plotting.common import PlotError, new_figure, set_title, styled
+from sb3_wsis.system.config import GridConfig
 
 #: Length of a day (minutes): the wind panels always span 24 h.
 MINUTES_PER_DAY = 1440
-#: The seed's fluctuation threshold P_FG,max (MW/min), used when the config is not known.
-DEFAULT_RAMP_LIMIT = 3.0
+#: The fluctuation threshold P_FG,max (MW/min) used when the run's config is not known: the
+#: system config's default (the seed's 3 MW/min).
+DEFAULT_RAMP_LIMIT = GridConfig().ramp_limit
+#: Length of the seed's Fig. 8 windows (minutes).
+FIG8_MINUTES = 100
 #: Windows at least this long are drawn against hours of the day; shorter ones against minutes.
 HOURS_AXIS_MINUTES = 360
 #: Columns :func:`plot_day` reads.
@@ -100,6 +105,22 @@ def _legend_right(ax: Axes) -> None:
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, frameon=False)
 
 
+def busiest_window(p_fg: np.ndarray, ramp_limit: float, minutes: int = FIG8_MINUTES) -> tuple[int, int]:
+    """The window of a day with the most minutes above the ramp limit, as the seed's Fig. 8
+    shows one: its first minute and its length.
+
+    :param p_fg: the day's one-minute ramps ``P_FG`` (MW/min), from its first minute.
+    :param ramp_limit: ``P_FG,max`` (MW/min); a minute counts when ``P_FG`` exceeds it by more
+        than :data:`~sb3_wsis.physics.grid.VO_TOLERANCE`, as VO counts it.
+    :param minutes: the window's length, cut to the day's.
+    :return: ``(start, length)``, the earliest such window on a tie.
+    """
+    over = (np.asarray(p_fg) > ramp_limit + VO_TOLERANCE).astype(float)
+    window = min(minutes, len(over))
+    counts = np.convolve(over, np.ones(window), mode="valid")
+    return int(np.argmax(counts)), window
+
+
 @styled
 def plot_day(
     records: pd.DataFrame,
@@ -127,7 +148,7 @@ def plot_day(
     :param day: the day's name.
     :param start: first minute of the window (default the day's start).
     :param minutes: window length in minutes (default to the day's end).
-    :param ramp_limit: ``P_FG,max`` (MW/min); default the seed's 3 MW/min.
+    :param ramp_limit: ``P_FG,max`` (MW/min); default :data:`DEFAULT_RAMP_LIMIT`.
     :param soc_limits: the energy window as state-of-charge fractions, drawn dashed.
     :param controller: the controller's name, for the title.
     :param preset: the config preset's name, for the subtitle.
@@ -147,7 +168,7 @@ def plot_day(
     keep = ((frame["minute"] >= lo) & (frame["minute"] <= hi)).to_numpy()
     window = frame[keep]
     x, xlabel, hours = _time_axis(window["minute"].to_numpy(), lo, hi)
-    violation = ramp_g[keep] > limit + 1e-6
+    violation = ramp_g[keep] > limit + VO_TOLERANCE
 
     fig = new_figure(10.0, 11.0)
     axes = fig.subplots(5, 1, sharex=True, height_ratios=[1.0, 1.4, 1.1, 1.1, 0.9])

@@ -5,6 +5,9 @@ Each run (label) has several training logs, one per seed. Seeds rarely log at th
 interpolated onto a common grid before the mean and the band are taken: the grid is every step
 any seed logged inside the range all seeds cover, so seeds that do log at the same steps are
 averaged exactly, without interpolation.
+
+:func:`plot_checkpoint_curves` draws curves its caller has already aggregated: a reproduction's
+checkpoints, which every seed plays at the same steps (Fig. 7 of ``wsis reproduce``).
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.ticker import EngFormatter
+from matplotlib.ticker import EngFormatter, FuncFormatter, MaxNLocator
 
 from sb3_wsis.plotting.common import PlotError, controller_colours, new_figure, set_title, styled
 from sb3_wsis.plotting.loaders import AGENT_FOLDERS, TrainingLog, load_training_log
@@ -55,6 +58,8 @@ AXIS_LABELS = {
     "lower": "training minutes (battery-agent steps)",
     "joint": "joint-agent decisions (one every f minutes)",
 }
+#: Panels of :func:`plot_checkpoint_curves`: a checkpoint point's key and its axis label.
+CHECKPOINT_PANELS = (("reward", "reward ($)"), ("profit", "total profit ($)"), ("FS", "FS (MW)"))
 #: Panel titles of SB3's usual columns; any other column is titled by its name.
 COLUMN_TITLES = {
     "eval/mean_reward": "Evaluation return (mean over episodes)",
@@ -229,4 +234,40 @@ def plot_learning_curves(
         note = "one seed per method: no band"
     presets = [log.preset for group in logs.values() for log in group if log.preset]
     set_title(fig, title or "Learning curves", presets, note)
+    return fig
+
+
+def plot_checkpoint_curves(
+    curves: Mapping[str, Mapping[str, SeedCurve]], title: str, preset: str | None = None
+) -> Figure:
+    """Checkpoints of several methods' trainings, each played on one fixed evaluation: mean and
+    band over seeds against training minutes, reward, total profit and FS side by side (the
+    reproduction's Fig. 7, after the seed's).
+
+    Drawn in matplotlib's defaults, not :data:`~sb3_wsis.plotting.common.STYLE`, as every
+    reproduction report so far has drawn it (one look for reports that are compared).
+
+    :param curves: method to its curves over seeds, keyed as :data:`CHECKPOINT_PANELS`; a
+        missing key is not drawn.
+    :param title: the figure's title.
+    :param preset: the config preset the trainings ran on.
+    """
+    fig = new_figure(12, 4)
+    axes = fig.subplots(1, 3)
+    colours = controller_colours(curves)
+    for ax, (key, label) in zip(axes, CHECKPOINT_PANELS, strict=True):
+        for method, by_key in curves.items():
+            curve = by_key.get(key)
+            if curve is None or curve.steps.size == 0:
+                continue
+            colour = colours[method]
+            ax.plot(curve.steps, curve.mean, color=colour, label=f"{method} ({curve.n_seeds} seeds)")
+            ax.fill_between(curve.steps, curve.low, curve.high, color=colour, alpha=0.2)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
+        ax.set_xlabel("training minutes (lower-level iterations)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    set_title(fig, title, preset)
     return fig

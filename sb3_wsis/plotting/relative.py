@@ -153,6 +153,23 @@ def baseline_means(
     return out
 
 
+def mean_over_seeds(name: str, preset: str, per_seed: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """A method's runs over several seeds as one ``metrics.json``-like mapping, for
+    :func:`plot_relative_bars`: each day's metrics are the mean over the seeds, ``mean`` the
+    mean of those over the days (the reproduction's Figs. 5 and 6).
+
+    :param name: the method, the mapping's ``controller``.
+    :param preset: the config preset the runs played.
+    :param per_seed: each seed's ``metrics.json``-like mapping (its ``days``); all have the days
+        and metrics of the first.
+    """
+    days = list(per_seed[0]["days"])
+    keys = list(per_seed[0]["days"][days[0]])
+    avg = {d: {k: float(np.mean([r["days"][d][k] for r in per_seed])) for k in keys} for d in days}
+    mean = {k: float(np.mean([avg[d][k] for d in days])) for k in keys}
+    return {"controller": name, "preset": preset, "days": avg, "mean": mean, "relative": {}}
+
+
 def _format_value(value: float, unit: str) -> str:
     if not math.isfinite(value):
         return "n/a"
