@@ -9,10 +9,13 @@ from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.image as mpimg
+import pandas as pd
 import pytest
 from rich.console import Console
 
 from sb3_wsis.cli import main
+from sb3_wsis.reproduce import figures as figures_module
+from sb3_wsis.reproduce.collect import Collected
 from sb3_wsis.reproduce.command import reproduce, settings_for
 from sb3_wsis.reproduce.plan import build_jobs
 from sb3_wsis.reproduce.settings import FULL, QUICK, Settings
@@ -194,6 +197,34 @@ def test_convergence_rule() -> None:
         {"step": s, "reward": -r} for s, r in [(0, 0.0), (10, 9.0), (20, 10.0), (30, 10.0), (40, 10.0)]
     ]
     assert convergence(falling) == (20, -10.0)
+
+
+def test_fig8_names_the_seed_it_draws_when_seed_0_failed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for name, p_fg in (("base", [0.0, 5.0, 0.0]), ("seed1", [0.0, 1.0, 0.0])):
+        (tmp_path / name).mkdir()
+        lines = ["day,minute,P_FG", *(f"low,{m},{v}" for m, v in enumerate(p_fg))]
+        (tmp_path / name / "records.csv").write_text("\n".join(lines) + "\n")
+    drawn = []
+
+    def plot_day(records: pd.DataFrame, day: str, **kwargs: object) -> object:
+        drawn.append((records["P_FG"].tolist(), day, kwargs))
+        return object()  # a figure never saved: save_figure is replaced too
+
+    monkeypatch.setattr(figures_module, "plot_day", plot_day)
+    monkeypatch.setattr(figures_module, "save_figure", lambda fig, path, formats: [path])
+    c = Collected(
+        baselines={"no-battery": {"_dir": str(tmp_path), "run": "base"}},
+        learned={("comparison", "pama_ddpg"): [None, {"_dir": str(tmp_path), "run": "seed1"}]},
+        curves={},
+        failures={"test/comparison/pama_ddpg/seed0": "boom"},
+    )
+    paths = figures_module._day_figures(replace(SMOKE, preset="seed"), c, tmp_path)
+    assert paths == [tmp_path / "fig8_battery_low"]
+    ((p_fg, day, kwargs),) = drawn
+    assert p_fg == [0.0, 1.0, 0.0] and day == "low"  # seed 1's records, not the baseline's
+    assert kwargs == {"start": 0, "minutes": 3, "ramp_limit": 3.0, "controller": "pama_ddpg (seed 1)"}
 
 
 def test_the_quick_reproduction_through_the_command_line(tmp_path: Path) -> None:

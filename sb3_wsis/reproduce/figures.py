@@ -67,11 +67,13 @@ def _curve_figure(c: Collected, preset: str, path: Path) -> list[Path]:
 
 def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
     base = c.baselines.get("no-battery")
-    tests = [t for t in c.learned.get(("comparison", "pama_ddpg"), []) if t is not None]
-    if base is None or not tests:
+    tests = c.learned.get(("comparison", "pama_ddpg"), [])
+    # The first seed whose test finished (seed 0 unless it failed).
+    seed = next((s for s, t in enumerate(tests) if t is not None), None)
+    if base is None or seed is None:
         return []
     raw = pd.read_csv(run_folder(base) / "records.csv")
-    records = pd.read_csv(run_folder(tests[0]) / "records.csv")
+    records = pd.read_csv(run_folder(tests[seed]) / "records.csv")
     # The limit the runs were played with: the window is chosen, and the ramp line drawn, by it.
     ramp_limit = load_config(settings.preset).grid.ramp_limit
     paths: list[Path] = []
@@ -81,7 +83,12 @@ def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
             continue
         start, window = busiest_window(frame["P_FG"].to_numpy(), ramp_limit)
         fig = plot_day(
-            records, day, start=start, minutes=window, ramp_limit=ramp_limit, controller="pama_ddpg (seed 0)"
+            records,
+            day,
+            start=start,
+            minutes=window,
+            ramp_limit=ramp_limit,
+            controller=f"pama_ddpg (seed {seed})",
         )
         paths += save_figure(fig, out / f"fig8_battery_{day}", formats=FORMATS)
     return paths
