@@ -118,6 +118,18 @@ def _register_train() -> None:
 _register_train()
 
 
+def _register_tune() -> None:
+    from sb3_wsis.training.tune_cli import tune_command
+
+    # -params a:1 b:2 as for train.
+    app.command("tune", context_settings={"allow_extra_args": True, "ignore_unknown_options": True})(
+        tune_command
+    )
+
+
+_register_tune()
+
+
 def _parse_options(pairs: list[str], what: str) -> dict[str, object]:
     """``key=value`` pairs to a mapping; values are read as YAML scalars (numbers, booleans)."""
     out: dict[str, object] = {}

@@ -8,7 +8,10 @@ degradation minus penalty (the sum of Eq. 28-29's lower reward with the farm's r
 ``reward.lower_revenue`` the agent trains with), the same quantity for every algorithm, so best
 models compare. Results go to ``evaluations.npz`` in the layout of SB3's
 ``EvalCallback`` (``timesteps``, ``results``, ``ep_lengths``) plus the seed's metrics per day
-(``FS``, ``VO``, ``total_profit``).
+(``FS``, ``VO``, ``total_profit``) and the day's sums of the two penalised quantities
+(``P_VG_sum``, ``G_L_sum``), from which :meth:`EvaluationResult.objective_with` scores the same
+evaluation at other penalty weights (``wsis tune`` compares trials whose rewards weigh them
+differently at the weights of one reference config).
 """
 
 from __future__ import annotations
@@ -28,7 +31,9 @@ from sb3_wsis.evaluation.runner import play_day
 from sb3_wsis.system.config import WSISConfig
 
 #: Per-day metrics kept in ``evaluations.npz`` besides the reward.
-EXTRA_METRICS = ("FS", "VO", "total_profit", "objective")
+EXTRA_METRICS = ("FS", "VO", "total_profit", "objective", "P_VG_sum", "G_L_sum")
+#: Record columns whose day sums are kept as ``<column>_sum`` (the penalty's terms, Eq. 28-29).
+PENALTY_COLUMNS = ("P_VG", "G_L")
 
 
 @dataclass
@@ -52,6 +57,20 @@ class EvaluationResult:
     def mean_reward(self) -> float:
         """Mean score over the days."""
         return float(np.mean(self.rewards))
+
+    def objective_with(self, beta1: float, beta2: float) -> list[float]:
+        """Each day's objective ($) had the penalty weighed ``beta1 P_VG + beta2 G_L``.
+
+        ``total_profit - beta1 sum P_VG - beta2 sum G_L`` (Eqs. 28-29): at the config's own
+        weights it is ``metrics["objective"]``.
+
+        :raise ValueError: the result predates the penalty sums (an old checkpoint's history).
+        """
+        for key in ("P_VG_sum", "G_L_sum"):
+            if key not in self.metrics:
+                raise ValueError(f"this evaluation has no {key}: it was made before they were recorded")
+        profit, p_vg, g_l = (self.metrics[k] for k in ("total_profit", "P_VG_sum", "G_L_sum"))
+        return [float(p - beta1 * v - beta2 * g) for p, v, g in zip(profit, p_vg, g_l, strict=True)]
 
 
 @dataclass
@@ -83,7 +102,10 @@ class ValidationEvaluator:
         scale = self.config.reward.scale
         rewards, lengths, metrics = [], [], {k: [] for k in EXTRA_METRICS}
         for name in self.days:
-            m = play_day(self.config, self._source.get(name), team).metrics
+            played = play_day(self.config, self._source.get(name), team)
+            m = dict(played.metrics)
+            for column in PENALTY_COLUMNS:
+                m[f"{column}_sum"] = float(played.frame[column].sum())
             rewards.append(float(m["objective"]) * scale)
             lengths.append(int(m["minutes"]))
             for k in EXTRA_METRICS:
@@ -118,7 +140,10 @@ class ValidationEvaluator:
             "ep_lengths": np.array([r.lengths for r in self.history], dtype=np.int64),
         }
         for k in EXTRA_METRICS:
-            arrays[k] = np.array([r.metrics[k] for r in self.history], dtype=np.float64)
+            # A run resumed from a checkpoint of an older version has no penalty sums before it.
+            arrays[k] = np.array(
+                [r.metrics.get(k, [np.nan] * len(r.rewards)) for r in self.history], dtype=np.float64
+            )
 
         def write(tmp: Path) -> None:
             with open(tmp, "wb") as fh:  # a file object: np.savez would append ".npz" to a name

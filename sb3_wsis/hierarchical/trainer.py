@@ -379,7 +379,8 @@ class BilevelTrainer(BaseTrainer):
         :param callback: an SB3 callback, called after every minute, once the minute's
             transitions are stored and the agents updated.
         :param callback_model: the model the callback is initialised with, once the agents'
-            loggers exist (:class:`~sb3_wsis.training.algorithm.BilevelAlgorithm`).
+            loggers exist (:class:`~sb3_wsis.training.algorithm.BilevelAlgorithm`); default: the
+            battery agent's model, whose steps are the run's clock.
         """
         self.total_timesteps = int(total_timesteps)
         loggers = self._loggers()
@@ -401,8 +402,7 @@ class BilevelTrainer(BaseTrainer):
             self._callback = callback
             self._callback_stop = False
             if callback is not None:
-                if callback_model is not None:
-                    callback.init_callback(callback_model)
+                callback.init_callback(self.lower if callback_model is None else callback_model)
                 callback.on_training_start(locals(), globals())
             if self.eval_at_start and self.eval_freq > 0 and self.lower.num_timesteps == 0:
                 self.evaluate()

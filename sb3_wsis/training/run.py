@@ -23,12 +23,13 @@ episode is not replayed (a new day starts).
 from __future__ import annotations
 
 import shlex
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import yaml
 from rich.console import Console
+from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_wsis.common.io import atomic_write_text, check_output_folder, folder_error, new_numbered_folder
 from sb3_wsis.common.yaml_io import load_yaml_file
@@ -152,6 +153,7 @@ def train(
     log_folder: str | Path = "logs",
     resume: str | Path | None = None,
     progress: bool = True,
+    make_callback: Callable[[BilevelTrainer | SingleAgentTrainer], BaseCallback] | None = None,
 ) -> Path:
     """Train an experiment config; write the rl-zoo run folder; return it.
 
@@ -165,6 +167,10 @@ def train(
     :param log_folder: the root of the run folders.
     :param resume: a run folder or checkpoint to continue (uses the run's saved config).
     :param progress: show the rich progress bar and a summary line.
+    :param make_callback: called with the trainer once it is built; the SB3 callback it returns
+        runs after every step, once the step's evaluation (if any) is in
+        ``trainer.evaluator.history``, and stops the run by returning ``False`` from
+        ``on_step()`` (``wsis tune`` reports the validation evaluations to Optuna this way).
     :return: the run folder.
     """
     if resume is not None:
@@ -219,7 +225,8 @@ def train(
         th.set_num_threads(exp.run["torch_threads"])
     try:
         trainer = _build(exp, run, seed, checkpoint)
-        trainer.learn(total, progress_bar=progress)
+        callback = None if make_callback is None else make_callback(trainer)
+        trainer.learn(total, progress_bar=progress, callback=callback)
         # A Ctrl-C or SIGTERM during the final save waits for it: the model file is then whole
         # (and the save is atomic anyway, so an abort could only leave the previous state).
         with GracefulStop() as stop:

@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.monitor import Monitor
 
@@ -133,8 +133,18 @@ class SingleAgentTrainer(BaseTrainer):
         self.seed = int(state["seed"])
         self.restore(state)
 
-    def learn(self, total_timesteps: int, progress_bar: bool = False) -> SingleAgentTrainer:
-        """Train with ``learn()`` until the model has ``total_timesteps`` steps in all."""
+    def learn(
+        self, total_timesteps: int, progress_bar: bool = False, callback: BaseCallback | None = None
+    ) -> SingleAgentTrainer:
+        """Train with ``learn()`` until the model has ``total_timesteps`` steps in all.
+
+        :param total_timesteps: the run's budget in decisions (a resumed run counts its past).
+        :param progress_bar: show the rich progress bar.
+        :param callback: an SB3 callback, run after the trainer's own (so a step's evaluation is
+            in :attr:`evaluator`'s history when it is called); ``on_step()`` returning ``False``
+            stops the run, as in :meth:`BilevelTrainer.learn
+            <sb3_wsis.hierarchical.trainer.BilevelTrainer.learn>`.
+        """
         self.total_timesteps = int(total_timesteps)
         model = self.model
         if self.run_dir is not None:
@@ -149,10 +159,10 @@ class SingleAgentTrainer(BaseTrainer):
                 TrainingProgress(self.total_timesteps, model.num_timesteps, self.algo, progress_bar) as bar,
             ):
                 self._progress = bar
-                callback = _TrainingCallback(self, stop, bar)
+                own = _TrainingCallback(self, stop, bar)
                 model.learn(
                     remaining,
-                    callback=callback,
+                    callback=own if callback is None else CallbackList([own, callback]),
                     log_interval=self.log_interval,
                     reset_num_timesteps=self.session == 0 and model.num_timesteps == 0,
                 )

@@ -418,7 +418,8 @@ def parse_param(item: str) -> tuple[str, Any]:
 
 def apply_params(entry: dict[str, Any], params: Sequence[str]) -> dict[str, Any]:
     """Apply ``-params`` overrides: dotted keys reach into ``upper``, ``lower``, ``policy_kwargs``
-    and ``env_kwargs`` (``env_kwargs.config_overrides.<dotted config key>``).
+    and ``env_kwargs`` (``env_kwargs.config_overrides.<dotted config key>``), and into an agent's
+    ``residual`` and ``soc_shaping`` (``lower.residual.scale``).
 
     :param entry: the config entry (not modified).
     :param params: ``key:value`` strings.
@@ -427,27 +428,47 @@ def apply_params(entry: dict[str, Any], params: Sequence[str]) -> dict[str, Any]
     out = copy.deepcopy(entry)
     for item in params:
         key, value = parse_param(item)
-        node = out
-        head, _, rest = key.partition(".")
-        while rest and head in ("upper", "lower"):
-            node = node.setdefault(head, {})
-            head, _, rest = rest.partition(".")
-        if not rest:
-            node[head] = value
-        elif head == "policy_kwargs":
-            node.setdefault("policy_kwargs", {})[rest] = value
-        elif head == "env_kwargs":
-            sub, _, dotted = rest.partition(".")
-            kwargs = node.setdefault("env_kwargs", {})
-            if sub == "config_overrides" and dotted:
-                kwargs.setdefault("config_overrides", {})[dotted] = value
-            else:
-                kwargs[rest] = value
-        else:
-            raise ConfigError(
-                f"-params '{item}': only upper., lower., policy_kwargs. and env_kwargs. keys may be dotted"
-            )
+        set_override(out, key, value, item)
     return out
+
+
+def set_override(entry: dict[str, Any], key: str, value: Any, item: str | None = None) -> None:
+    """Set one override in ``entry``, in place, routing a dotted key as :func:`apply_params` does.
+
+    :param entry: the config entry (modified).
+    :param key: the key as ``-params`` spells it (``lower.residual.scale``).
+    :param value: the value, already read (a number, a string, a list, a mapping).
+    :param item: the ``-params`` text it came from, for messages (default: ``key``).
+    :raise ConfigError: a dotted key that reaches nowhere.
+    """
+    item = key if item is None else item
+    node = entry
+    head, _, rest = key.partition(".")
+    while rest and head in ("upper", "lower"):
+        if node.get(head) is None:  # absent, or an empty section (`lower:` in YAML)
+            node[head] = {}
+        node = node[head]
+        head, _, rest = rest.partition(".")
+    if not rest:
+        node[head] = value
+    elif head == "policy_kwargs":
+        node.setdefault("policy_kwargs", {})[rest] = value
+    elif head in SECTION_KEYS and node is not entry:
+        # One key of the mapping: the others (a residual's base, a shaping's soc_ref) stay.
+        section = node.get(head)
+        node[head] = {**(section if isinstance(section, Mapping) else {}), rest: value}
+    elif head == "env_kwargs":
+        sub, _, dotted = rest.partition(".")
+        kwargs = node.setdefault("env_kwargs", {})
+        if sub == "config_overrides" and dotted:
+            kwargs.setdefault("config_overrides", {})[dotted] = value
+        else:
+            kwargs[rest] = value
+    else:
+        raise ConfigError(
+            f"-params '{item}': only upper., lower., policy_kwargs. and env_kwargs. keys may be dotted "
+            f"(and upper./lower. {' and '.join(SECTION_KEYS)}.)"
+        )
 
 
 def read_entry(path: Path, env_id: str) -> dict[str, Any]:
