@@ -163,6 +163,18 @@ def test_params_reach_nested_keys() -> None:
     assert "gamma" not in exp.agents["upper"].model_kwargs
 
 
+def test_params_reach_one_key_of_a_residual_or_a_shaping() -> None:
+    params = ["lower.residual.scale:0.3", "upper.residual.scale:0.02", "lower.soc_shaping.k:100"]
+    exp = load_experiment(ZOO / "pama_ddpg_plus_quick.yml", params=params)
+    lower, upper = exp.agents["lower"], exp.agents["upper"]
+    # The other keys of the mapping stay the config's.
+    assert (lower.residual.base, lower.residual.scale, lower.residual.features) == ("ramp-limiter", 0.3, True)
+    assert (upper.residual.base, upper.residual.scale) == ("wake-steering", 0.02)
+    assert (lower.soc_shaping.k, lower.soc_shaping.soc_ref) == (100.0, 0.5)
+    with pytest.raises(ConfigError, match="may be dotted"):
+        load_experiment(ZOO / "pama_ddpg_plus_quick.yml", params=["residual.scale:0.3"])
+
+
 def test_the_seed_configs_parse() -> None:
     for algo in ("ddpg", "ma_ddpg", "pama_ddpg"):
         exp = load_experiment(ZOO / f"{algo}.yml")

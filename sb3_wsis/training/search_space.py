@@ -25,6 +25,7 @@ The ranges bracket the values the project's configs and ablation (docs/learning.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
@@ -53,6 +54,7 @@ class Dimension:
     :param log: draw a float on a log scale.
     :param choices: the values of a categorical dimension.
     :param what: what the key sets, for the table.
+    :param default: the key's value when a config does not set it (``None``: a config must).
     """
 
     key: str
@@ -62,6 +64,17 @@ class Dimension:
     log: bool = False
     choices: tuple[Any, ...] = ()
     what: str = ""
+    default: Any = None
+
+    def contains(self, value: Any) -> bool:
+        """Whether ``value`` is a value of this dimension (``wsis tune`` can enqueue it)."""
+        if self.kind == "categorical":
+            return any(value == c and type(value) is type(c) for c in self.choices)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return False
+        if self.kind == "int" and not float(value).is_integer():
+            return False
+        return self.low <= value <= self.high
 
     def suggest(self, trial: SuggestsValues) -> Any:
         """The trial's value of this key."""
@@ -126,14 +139,22 @@ _LEARNING_QUALITY = (
         what="induction correction range on the wake-aware inductions",
     ),
     Dimension(
-        "lower.physics_loss", "categorical", choices=("hinge", "squared"), what="form of the PINN term"
+        "lower.physics_loss",
+        "categorical",
+        choices=("hinge", "squared"),
+        what="form of the PINN term",
+        default="squared",
     ),
-    Dimension("lower.action_l2", "float", 0.0, 0.2, what="cost of leaving the ramp limiter"),
+    Dimension("lower.action_l2", "float", 0.0, 0.2, what="cost of leaving the ramp limiter", default=0.0),
     Dimension(
-        "lower.soc_shaping.k", "categorical", choices=(0, 300, 1000, 3000), what="state-of-charge shaping"
+        "lower.soc_shaping.k",
+        "categorical",
+        choices=(0, 300, 1000, 3000),
+        what="state-of-charge shaping",
+        default=0,
     ),
-    Dimension("policy_delay", "int", 1, 3, what="TD3's delayed actor updates"),
-    Dimension("target_policy_noise", "float", 0.05, 0.3, what="TD3's target policy smoothing"),
+    Dimension("policy_delay", "int", 1, 3, what="TD3's delayed actor updates", default=1),
+    Dimension("target_policy_noise", "float", 0.05, 0.3, what="TD3's target policy smoothing", default=0.1),
 )
 
 #: The dimensions of each learned method.
@@ -158,6 +179,26 @@ def sample(trial: SuggestsValues, algo: str) -> dict[str, Any]:
     return {dim.key: dim.suggest(trial) for dim in space_of(algo)}
 
 
+def lookup(entry: Mapping[str, Any], key: str) -> Any:
+    """The value a config entry gives ``key`` (``-params`` spelling), or ``None`` when it gives none.
+
+    An agent's key (``lower.omega_f``) is its section's, else the shared one; a shared key is
+    read as the entry gives it (sections may hold their own, which ``wsis tune`` replaces).
+    """
+    if key.startswith(OVERRIDES):
+        overrides = (entry.get("env_kwargs") or {}).get("config_overrides") or {}
+        return overrides.get(key[len(OVERRIDES) :])
+    head, _, rest = key.partition(".")
+    if head not in ("upper", "lower") or not rest:
+        return entry.get(key)
+    section = entry.get(head) or {}
+    name, _, sub = rest.partition(".")
+    if sub:
+        mapping = section.get(name) or {}
+        return mapping.get(sub) if isinstance(mapping, Mapping) else None
+    return section.get(name, entry.get(name))
+
+
 def markdown_table() -> str:
     """The search space as the Markdown table of docs/tuning.md."""
     algos = list(SPACES)
@@ -175,4 +216,4 @@ def markdown_table() -> str:
     return "\n".join(lines)
 
 
-__all__ = ["OVERRIDES", "SPACES", "Dimension", "markdown_table", "sample", "space_of"]
+__all__ = ["OVERRIDES", "SPACES", "Dimension", "lookup", "markdown_table", "sample", "space_of"]

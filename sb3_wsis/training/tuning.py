@@ -14,8 +14,9 @@ budget with the study's seed into ``<log-folder>/<study>/trial_<number>/``.
   score of the evaluation the trainer kept as its best model (``best_model.zip``).
 - Pruning: after each evaluation the pruner (median, successive halving or none) may stop the
   trial; its intermediate values stay in the study.
-- Resume: the study is created with ``load_if_exists``; rerunning a command runs its
-  ``--n-trials`` more. Ctrl-C or SIGTERM stops the running trial at its next step: it is
+- Resume: a study that exists is joined (Optuna's ``load_if_exists``); rerunning a command runs
+  its ``--n-trials`` more. A new study's first trial is the base config's own values, so its
+  best is never below the config it started from. Ctrl-C or SIGTERM stops the running trial at its next step: it is
   recorded as failed and queued again with the same values. A process killed outright leaves
   its trial running without heartbeats; the next trial any process starts after the grace
   period (twice ``--heartbeat-interval``) marks it failed and queues it again (Optuna's
@@ -56,8 +57,8 @@ from optuna.trial import FrozenTrial, TrialState
 
 from sb3_wsis.common.io import check_output_folder
 from sb3_wsis.errors import UserError
-from sb3_wsis.training.search_space import space_of
-from sb3_wsis.training.zoo import load_experiment
+from sb3_wsis.training.search_space import OVERRIDES, lookup, space_of
+from sb3_wsis.training.zoo import Experiment, load_experiment
 
 #: Samplers of ``--sampler``.
 SAMPLERS = ("tpe", "random", "qmc", "gp")
@@ -127,6 +128,8 @@ class Plan:
     :param eval_freq: the trials' ``eval_freq``.
     :param weights: the base config's ``(beta1, beta2)`` every trial is scored at.
     :param spec: what the study searches (:data:`SPEC_ATTR`).
+    :param base_values: the base config's own values of the space (``None`` when one lies
+        outside it): a new study's first trial.
     :param command_id: this command's identity in the trials' user attributes.
     """
 
@@ -141,6 +144,7 @@ class Plan:
     eval_freq: int
     weights: tuple[float, float]
     spec: dict[str, Any]
+    base_values: dict[str, Any] | None = None
     command_id: str = field(default="")
 
     def trial_folder(self, number: int) -> Path:
@@ -180,6 +184,33 @@ def _check(settings: TuneSettings) -> None:
 def _plain(value: Any) -> Any:
     """``value`` as JSON would return it (tuples become lists), for comparisons."""
     return json.loads(json.dumps(value, sort_keys=True))
+
+
+def base_values(exp: Experiment) -> dict[str, Any] | None:
+    """The values the base config itself gives the search space, or ``None`` when one is not in it.
+
+    A key the config leaves out takes its documented default (its dimension's ``default``, or
+    the resolved system config's value for a config override); a shared key that an agent's
+    section sets otherwise makes the base config unrepresentable (a trial sets both agents).
+    """
+    out = {}
+    for dim in space_of(exp.algo):
+        value = lookup(exp.entry, dim.key)
+        if "." not in dim.key:
+            for role in ("upper", "lower"):
+                section = exp.entry.get(role) or {}
+                if dim.key in section and section[dim.key] != value:
+                    return None
+        if value is None and dim.key.startswith(OVERRIDES):
+            value = exp.config.to_dict()
+            for part in dim.key[len(OVERRIDES) :].split("."):
+                value = value[part]
+        if value is None:
+            value = dim.default
+        if not dim.contains(value):
+            return None
+        out[dim.key] = value
+    return out
 
 
 def plan_study(settings: TuneSettings) -> Plan:
@@ -227,6 +258,7 @@ def plan_study(settings: TuneSettings) -> Plan:
         eval_freq=max(1, int(budget) // settings.n_evaluations),
         weights=(exp.config.reward.beta1, exp.config.reward.beta2),
         spec=_plain(spec),
+        base_values=base_values(exp),
         command_id=command_id,
     )
 
@@ -421,23 +453,32 @@ def _difference(have: Mapping[str, Any], want: Mapping[str, Any]) -> str:
 def open_study(plan: Plan, storage: RDBStorage, create: bool) -> Study:
     """The plan's study: created (or joined) when ``create``, else loaded; its spec checked.
 
+    A study this call creates gets the base config's values (:attr:`Plan.base_values`) as its
+    first trial.
+
     :raise UserError: the study searches something else, or was not made by ``wsis tune``.
     """
     s = plan.settings
     sampler = make_sampler(s.sampler, s.seed, s.n_startup_trials)
     pruner = make_pruner(s.pruner, s.n_startup_trials, s.n_evaluations)
+    created = False
     if create:
-        study = _retrying(
-            lambda: optuna.create_study(
-                study_name=plan.study_name,
-                storage=storage,
-                sampler=sampler,
-                pruner=pruner,
-                direction="maximize",
-                load_if_exists=True,
+        try:
+            # Not load_if_exists: the one process whose creation succeeds (the database's unique
+            # study name decides) queues the base config's trial, the others join.
+            study = _retrying(
+                lambda: optuna.create_study(
+                    study_name=plan.study_name,
+                    storage=storage,
+                    sampler=sampler,
+                    pruner=pruner,
+                    direction="maximize",
+                )
             )
-        )
-    else:
+            created = True
+        except optuna.exceptions.DuplicatedStudyError:
+            pass
+    if not created:
         study = optuna.load_study(study_name=plan.study_name, storage=storage, sampler=sampler, pruner=pruner)
     where = f"study '{plan.study_name}' in {shown_url(plan.storage)}"
     if study.direction != optuna.study.StudyDirection.MAXIMIZE:
@@ -455,6 +496,9 @@ def open_study(plan: Plan, storage: RDBStorage, create: bool) -> Study:
             f"{where}: searches another problem (it differs in {_difference(have, plan.spec)}); "
             "rerun with that study's config and flags, or give another --study-name"
         )
+    if created and plan.base_values is not None:
+        # A study starts from the config it tunes: its best is never worse than that on validation.
+        study.enqueue_trial(plan.base_values, user_attrs={"base": True})
     return study
 
 

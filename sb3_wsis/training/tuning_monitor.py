@@ -40,8 +40,9 @@ def _value(value: float | None) -> str:
 def describe(trial: FrozenTrial) -> str:
     """One line on a finished trial."""
     where = trial.user_attrs.get("host", "?")
+    base = ", the base config's values" if trial.user_attrs.get("base") else ""
     if trial.state == TrialState.COMPLETE:
-        return f"trial {trial.number} complete: {_value(trial.value)} ({where})"
+        return f"trial {trial.number} complete: {_value(trial.value)} ({where}{base})"
     if trial.state == TrialState.PRUNED:
         steps = sorted(trial.intermediate_values)
         last = trial.intermediate_values[steps[-1]] if steps else None

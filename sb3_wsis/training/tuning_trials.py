@@ -143,9 +143,17 @@ class ValidationReporter(BaseCallback):
 
 
 def trial_entry(plan: Plan, values: Mapping[str, Any]) -> dict[str, Any]:
-    """The base entry with a trial's values, as ``-params`` would set them (run keys untouched)."""
+    """The base entry with a trial's values, as ``-params`` would set them (run keys untouched).
+
+    A shared key reaches both agents: an agent's own value of it in its section is dropped.
+    """
     entry = copy.deepcopy(plan.entry)
     for key, value in values.items():
+        if "." not in key:
+            for role in ("upper", "lower"):
+                section = entry.get(role)
+                if isinstance(section, dict):
+                    section.pop(key, None)
         set_override(entry, key, value)
     return entry
 
