@@ -311,6 +311,7 @@ def test_a_stopped_or_killed_trial_is_failed_and_run_again_with_its_values(tmp_p
             ["--storage", "sqlite:////nonexistent/folder/x.db"],
             "the folder of the database file does not exist",
         ),
+        (["--storage", "postgresql://nobody@127.0.0.1:9/none"], "cannot open it"),
         (["--n-jobs", "0"], "--n-jobs: must be an integer >= 1"),
         (["-params", "learning_rat:0.1"], "did you mean 'learning_rate'"),
     ],

@@ -16,12 +16,12 @@ budget with the study's seed into ``<log-folder>/<study>/trial_<number>/``.
   trial; its intermediate values stay in the study.
 - Resume: a study that exists is joined (Optuna's ``load_if_exists``); rerunning a command runs
   its ``--n-trials`` more. A new study's first trial is the base config's own values, so its
-  best is never below the config it started from. Ctrl-C or SIGTERM stops the running trial at its next step: it is
-  recorded as failed and queued again with the same values. A process killed outright leaves
-  its trial running without heartbeats; the next trial any process starts after the grace
-  period (twice ``--heartbeat-interval``) marks it failed and queues it again (Optuna's
-  heartbeat and :class:`~optuna.storages.RetryHeartbeatStaleTrialCallback`). Finished trials are
-  never rerun.
+  best is never below the config it started from. Ctrl-C or SIGTERM stops the running trial
+  at its next step: it is recorded as failed and queued again with the same values. A process
+  killed outright leaves its trial running without heartbeats; the next trial any process
+  starts after the grace period (twice ``--heartbeat-interval``) marks it failed and queues it
+  again (Optuna's heartbeat and :class:`~optuna.storages.RetryHeartbeatStaleTrialCallback`).
+  Finished trials are never rerun.
 - Several processes: ``--n-jobs`` starts that many worker processes on this machine; other
   machines join by running the same command with the same ``--storage`` and ``--study-name``.
   A study records what it searches (algorithm, entry, system config, budget, seed, space) and a
@@ -321,7 +321,7 @@ def open_storage(url: str, heartbeat_interval: int | None = None) -> RDBStorage:
         raise UserError(f"--storage '{shown}': cannot open it: {detail}") from None
 
 
-def _retrying(make: Callable[[], Any], attempts: int = 5) -> Any:
+def _retrying(make: Callable[[], Any], attempts: int = 3) -> Any:
     """``make()``, again after a short wait when a database race made it fail.
 
     Processes that open a new storage at the same moment all create its tables; all but one

@@ -26,7 +26,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from sb3_wsis.training.tuning import Plan, open_storage, quiet_optuna
+from sb3_wsis.training.tuning import MAX_RETRY, Plan, open_storage, quiet_optuna
 from sb3_wsis.training.tuning_trials import SlotBoard, write_best_config
 
 #: States of a trial that will not change any more.
@@ -34,7 +34,7 @@ FINISHED = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
 
 
 def _value(value: float | None) -> str:
-    return "-" if value is None else f"{value:,.2f} $/day"
+    return "-" if value is None else f"{value:,.2f} $"
 
 
 def describe(trial: FrozenTrial) -> str:
@@ -50,7 +50,11 @@ def describe(trial: FrozenTrial) -> str:
         return f"trial {trial.number} pruned {at}: {_value(last)} ({where})"
     if trial.user_attrs.get("surplus"):
         return f"trial {trial.number} not run: the study already had its trials"
-    error = trial.user_attrs.get("error") or "stopped (a signal or a lost process); queued again"
+    error = trial.user_attrs.get("error")
+    if error is None:
+        retried = len(trial.system_attrs.get("retry_history", []))
+        again = "queued again" if retried < MAX_RETRY else f"not queued again (retried {retried} times)"
+        error = f"stopped (a signal or a lost process); {again}"
     return f"trial {trial.number} failed: {error} ({where})"
 
 
@@ -200,7 +204,7 @@ class StudyMonitor:
         if not complete:
             return title
         table = Table(
-            title=f"{title}; validation score in $/day at beta1 = {self.plan.weights[0]:g}, "
+            title=f"{title}; validation score ($ per validation day) at beta1 = {self.plan.weights[0]:g}, "
             f"beta2 = {self.plan.weights[1]:g}"
         )
         table.add_column("trial")

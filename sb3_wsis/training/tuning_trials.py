@@ -382,10 +382,10 @@ def best_config_text(plan: Plan, trial: FrozenTrial, finished: int) -> str:
     values = "\n".join(f"#   {k}: {v!r}" for k, v in trial.params.items())
     header = (
         f"# Best trial of the wsis tune study '{plan.study_name}': trial {trial.number} of {finished} "
-        f"finished, validation score {trial.value:,.2f} $/day\n"
-        f"# (the mean objective over the validation days at the base config's penalty weights\n"
-        f"# beta1 = {plan.weights[0]:g}, beta2 = {plan.weights[1]:g}), trained there for {plan.budget} "
-        f"steps with seed {plan.settings.seed}.\n"
+        f"finished, validation score {trial.value:,.2f} $\n"
+        f"# (the mean objective per validation day, each played for the config's episode length, at\n"
+        f"# the base config's penalty weights beta1 = {plan.weights[0]:g}, beta2 = {plan.weights[1]:g}), "
+        f"trained for {plan.budget} steps with seed {plan.settings.seed}.\n"
         f"# Its values over the base config {plan.settings.config}:\n{values}\n"
         f"# The run keys (n_timesteps, eval_freq, checkpoints) are the base config's.\n"
         f"# Found by: {command_line(plan)}\n"
