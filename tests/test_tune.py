@@ -214,12 +214,14 @@ def test_two_commands_one_with_two_workers_share_a_sqlite_study_and_record_every
     tmp_path: Path,
 ) -> None:
     argv = tune_args(tmp_path, "pama_ddpg_quick", "--n-trials", "2")
-    outs = finish([start([*argv, "--n-jobs", "2"]), start(argv)])
+    other = start([*argv, "--n-jobs", "2"])  # a command of two worker processes ...
+    assert main(argv) == 0  # ... and this one, at the same time
+    (out,) = finish([other])
     study = load(tmp_path)
     trials = check_recorded_once(study, tmp_path / "pama_ddpg_quick")
     assert len(trials) == 4 and all(t.state in FINISHED for t in trials)
     commands = {t.user_attrs["command"] for t in trials}
-    assert len(commands) == 2 and all("trial" in out for out in outs)
+    assert len(commands) == 2 and "trial" in out
     assert sum(bool(t.user_attrs.get("base")) for t in trials) == 1
 
 
@@ -264,11 +266,11 @@ def wait_for_training(folder: Path, proc: subprocess.Popen[str], timeout: float 
     while not list(folder.glob("*/*/logs")) and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     assert list(folder.glob("*/*/logs")), "the trial did not start training"
-    time.sleep(1.0)
+    time.sleep(0.3)
 
 
 def test_a_stopped_or_killed_trial_is_failed_and_run_again_with_its_values(tmp_path: Path) -> None:
-    argv = tune_args(tmp_path, "pama_ddpg_quick", "--n-trials", "3", "--heartbeat-interval", "1", budget=600)
+    argv = tune_args(tmp_path, "pama_ddpg_quick", "--n-trials", "3", "--heartbeat-interval", "1", budget=1200)
     folder = tmp_path / "pama_ddpg_quick"
     # SIGTERM: the trial stops at its next step, fails, and is queued again at once.
     proc = start(argv)
@@ -288,7 +290,9 @@ def test_a_stopped_or_killed_trial_is_failed_and_run_again_with_its_values(tmp_p
     short = tune_args(tmp_path, "pama_ddpg_quick", "--n-trials", "1", "--heartbeat-interval", "1", budget=60)
     # A different budget is another problem: refused, the study untouched.
     assert main(short) == 2
-    again = tune_args(tmp_path, "pama_ddpg_quick", "--n-trials", "1", "--heartbeat-interval", "1", budget=600)
+    again = tune_args(
+        tmp_path, "pama_ddpg_quick", "--n-trials", "1", "--heartbeat-interval", "1", budget=1200
+    )
     assert main(again) == 0
     trials = load(tmp_path).get_trials()
     assert [t.state for t in trials] == [

@@ -111,6 +111,7 @@ def run_study(settings: TuneSettings, console: Console) -> StudyOutcome:
         f"({plan.storage.split(':', 1)[0]} storage), {settings.n_trials} trials of {plan.budget} steps "
         f"into {plan.folder}",
         highlight=False,
+        markup=False,
     )
     with monitor:
         if settings.n_trials == 0:
@@ -126,8 +127,7 @@ def run_study(settings: TuneSettings, console: Console) -> StudyOutcome:
     status = 1 if any(r.status == 1 for r in results) else 0
     best = plan.best_config if plan.best_config.is_file() else None
     outcome = StudyOutcome(status, best, messages)
-    outcome_table = monitor.summary()
-    _report(outcome, outcome_table, console)
+    _report(outcome, monitor.summary(), console)
     return outcome
 
 
@@ -140,16 +140,16 @@ def stdout_console() -> Console:
 
 def _report(outcome: StudyOutcome, table: Any, console: Console) -> None:
     stdout = stdout_console()
+    # Paths and messages are text, not rich markup.
     for message in outcome.messages:
-        console.print(message, highlight=False, soft_wrap=True)
-    stdout.print(table)
+        console.print(message, highlight=False, soft_wrap=True, markup=False)
+    stdout.print(table)  # its text is escaped
     if outcome.best_config is None:
         stdout.print("no trial is complete yet: no best config", highlight=False)
     else:
-        stdout.print(f"best config: {outcome.best_config}", highlight=False, soft_wrap=True)
-        stdout.print(
-            f"train it:    wsis train --config {outcome.best_config}", highlight=False, soft_wrap=True
-        )
+        path = outcome.best_config
+        for line in (f"best config: {path}", f"train it:    wsis train --config {path}"):
+            stdout.print(line, highlight=False, soft_wrap=True, markup=False)
 
 
 def tune_command(

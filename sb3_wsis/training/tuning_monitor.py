@@ -105,9 +105,10 @@ class StudyMonitor:
         counts = Counter(t.state for t in trials)
         if trials:
             self.console.print(
-                f"study '{escape(self.plan.study_name)}': {counts[TrialState.COMPLETE]} complete, "
+                f"study '{self.plan.study_name}': {counts[TrialState.COMPLETE]} complete, "
                 f"{counts[TrialState.PRUNED]} pruned, {counts[TrialState.FAIL]} failed trials so far",
                 highlight=False,
+                markup=False,
             )
         self._write_best()
 
@@ -173,7 +174,7 @@ class StudyMonitor:
         if self._progress is not None:
             self._progress.start()
             self._main = self._progress.add_task(
-                f"study {self.plan.study_name}", total=self.plan.settings.n_trials, info=""
+                escape(f"study {self.plan.study_name}"), total=self.plan.settings.n_trials, info=""
             )
         self._thread = threading.Thread(target=self._loop, name="wsis-tune-monitor", daemon=True)
         self._thread.start()
@@ -202,10 +203,12 @@ class StudyMonitor:
             f"{counts[TrialState.PRUNED]} pruned, {counts[TrialState.FAIL]} failed trials"
         )
         if not complete:
-            return title
+            return escape(title)
         table = Table(
-            title=f"{title}; validation score ($ per validation day) at beta1 = {self.plan.weights[0]:g}, "
-            f"beta2 = {self.plan.weights[1]:g}"
+            title=escape(
+                f"{title}; validation score ($ per validation day) at beta1 = {self.plan.weights[0]:g}, "
+                f"beta2 = {self.plan.weights[1]:g}"
+            )
         )
         table.add_column("trial")
         best = complete[:top]
@@ -213,7 +216,7 @@ class StudyMonitor:
             table.add_column(str(t.number), justify="right")
         table.add_row("score", *(f"{t.value:,.2f}" for t in best))
         for key in best[0].params if best else []:
-            table.add_row(key, *(_short(t.params.get(key)) for t in best))
+            table.add_row(escape(key), *(escape(_short(t.params.get(key))) for t in best))
         return table
 
 
