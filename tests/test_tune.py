@@ -193,19 +193,30 @@ def test_trials_report_their_validation_evaluations_and_the_median_pruner_prunes
             assert t.value == t.intermediate_values[steps[kept]]
 
 
-@pytest.mark.parametrize("algo", ["ddpg", "ma_ddpg", "pama_ddpg_plus"])
-def test_every_learned_method_tunes_and_its_best_config_trains(algo: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("algo", "sampler", "pruner"),
+    [("ddpg", "qmc", "none"), ("ma_ddpg", "gp", "halving"), ("pama_ddpg_plus", "random", "median")],
+)
+def test_every_learned_method_tunes_and_its_best_config_trains(
+    algo: str, sampler: str, pruner: str, tmp_path: Path
+) -> None:
     budget = 24 if algo == "ddpg" else 60  # ddpg's steps are 5-minute decisions
-    args = tune_args(tmp_path, f"{algo}_quick", "--n-trials", "1", "--sampler", "random", budget=budget)
-    assert main(args) == 0
-    (trial,) = load(tmp_path, f"{algo}_quick").get_trials()
-    assert trial.state == optuna.trial.TrialState.COMPLETE
-    assert sorted(trial.params) == sorted(d.key for d in SPACES[algo])
-    assert len(trial.intermediate_values) == 2
+    flags = ["--n-trials", "2", "--sampler", sampler, "--pruner", pruner]
+    assert main(tune_args(tmp_path, f"{algo}_quick", *flags, budget=budget)) == 0
+    base, sampled = load(tmp_path, f"{algo}_quick").get_trials()
+    assert base.user_attrs["base"] and "base" not in sampled.user_attrs
+    for trial in (base, sampled):
+        assert trial.state in FINISHED
+        assert sorted(trial.params) == sorted(d.key for d in SPACES[algo])
+        assert all(d.contains(trial.params[d.key]) for d in SPACES[algo])
+    assert base.params != sampled.params and len(base.intermediate_values) == 2
     best = tmp_path / f"{algo}_quick" / "best.yml"
+    winner = max(
+        (t for t in (base, sampled) if t.state == optuna.trial.TrialState.COMPLETE), key=lambda t: t.value
+    )
     for agent in load_experiment(best).agents.values():
-        assert agent.model_kwargs["batch_size"] == trial.params["batch_size"]
-        assert agent.noise_std == trial.params["noise_std"]
+        assert agent.model_kwargs["batch_size"] == winner.params["batch_size"]
+        assert agent.noise_std == winner.params["noise_std"]
     out = tmp_path / "train"
     assert main(["train", "--config", str(best), "-n", "12", "--log-folder", str(out), "--no-progress"]) == 0
 
