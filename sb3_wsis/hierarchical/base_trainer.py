@@ -20,6 +20,7 @@ from __future__ import annotations
 import importlib.util
 import random
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -67,14 +68,12 @@ def set_rng_state(state: Mapping[str, Any]) -> None:
     random.setstate((version, tuple(internal), gauss))
 
 
-class BaseTrainer:
-    """The run around a training loop (module docstring).
+@dataclass(frozen=True)
+class RunSettings:
+    """How a training run is watched and kept, whatever its loop (the trainers' keyword options).
 
-    :param config: the resolved system config.
-    :param algo: the algorithm's name in manifests and state.
-    :param seed: the run's seed.
     :param run_dir: the run folder (``None``: nothing is written).
-    :param eval_freq: evaluate every this many steps of :attr:`clock` (0: never).
+    :param eval_freq: evaluate every this many steps of the trainer's clock (0: never).
     :param n_eval_episodes: validation days per evaluation.
     :param save_freq: checkpoint every this many steps (0: only at the end or on a stop).
     :param save_replay_buffer: put the replay buffers in checkpoints (needed to resume them).
@@ -84,38 +83,54 @@ class BaseTrainer:
     :param eval_at_start: also evaluate the untrained agents before the first step.
     """
 
+    run_dir: Path | None = None
+    eval_freq: int = 0
+    n_eval_episodes: int = 1
+    save_freq: int = 0
+    save_replay_buffer: bool = False
+    keep_checkpoints: int | None = None
+    log_interval: int = 1
+    verbose: int = 0
+    eval_at_start: bool = False
+
+    @classmethod
+    def of(cls, options: Mapping[str, Any]) -> RunSettings:
+        """From a trainer's keyword options (a ``TypeError`` names one it does not know)."""
+        unknown = sorted(set(options) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise TypeError(f"unknown run option {unknown[0]!r}; allowed: {sorted(cls.__dataclass_fields__)}")
+        run_dir = options.get("run_dir")
+        return cls(**{**options, "run_dir": Path(run_dir) if run_dir is not None else None})
+
+
+class BaseTrainer:
+    """The run around a training loop (module docstring).
+
+    :param config: the resolved system config.
+    :param algo: the algorithm's name in manifests and state.
+    :param seed: the run's seed.
+    :param run: how the run is watched and kept.
+    """
+
     #: The role whose model's steps are the run's clock (evaluation, checkpoints, budget).
     clock: ClassVar[str] = "lower"
 
-    def __init__(
-        self,
-        config: WSISConfig,
-        algo: str,
-        seed: int,
-        run_dir: Path | None,
-        eval_freq: int,
-        n_eval_episodes: int,
-        save_freq: int,
-        save_replay_buffer: bool,
-        keep_checkpoints: int | None,
-        log_interval: int,
-        verbose: int,
-        eval_at_start: bool,
-    ) -> None:
+    def __init__(self, config: WSISConfig, algo: str, seed: int, run: RunSettings) -> None:
+        run_dir = run.run_dir
         self.config = config
         self.algo = algo
         self.seed = int(seed)
         self.run_dir = run_dir
-        self.eval_freq = int(eval_freq)
-        self.save_freq = int(save_freq)
-        self.save_replay_buffer = bool(save_replay_buffer)
-        self.log_interval = int(log_interval)
-        self.verbose = verbose
-        self.eval_at_start = bool(eval_at_start)
+        self.eval_freq = int(run.eval_freq)
+        self.save_freq = int(run.save_freq)
+        self.save_replay_buffer = bool(run.save_replay_buffer)
+        self.log_interval = int(run.log_interval)
+        self.verbose = run.verbose
+        self.eval_at_start = bool(run.eval_at_start)
         self.evaluator = ValidationEvaluator(
-            config, n_eval_episodes, run_dir / "evaluations.npz" if run_dir is not None else None
+            config, run.n_eval_episodes, run_dir / "evaluations.npz" if run_dir is not None else None
         )
-        self.checkpoints = CheckpointStore(run_dir / "checkpoints", keep_checkpoints) if run_dir else None
+        self.checkpoints = CheckpointStore(run_dir / "checkpoints", run.keep_checkpoints) if run_dir else None
         self.session = 0
         self.total_timesteps = 0
         self.interrupted = False
@@ -198,4 +213,4 @@ class BaseTrainer:
         return self.checkpoints.save(self.steps, self.write_checkpoint)
 
 
-__all__ = ["BaseTrainer", "log_formats", "rng_state", "set_rng_state"]
+__all__ = ["BaseTrainer", "RunSettings", "log_formats", "rng_state", "set_rng_state"]

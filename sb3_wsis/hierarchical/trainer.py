@@ -48,7 +48,7 @@ from sb3_wsis.controllers.residual import Residual, ResidualController
 from sb3_wsis.envs.base import ConfigLike, resolve_config
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.hierarchical.agents import AgentSettings, SpacesEnv, build_agent
-from sb3_wsis.hierarchical.base_trainer import BaseTrainer, log_formats, set_rng_state
+from sb3_wsis.hierarchical.base_trainer import BaseTrainer, RunSettings, log_formats, set_rng_state
 from sb3_wsis.hierarchical.checkpoints import (
     keep_monitor_rows,
     read_trainer_state,
@@ -136,20 +136,13 @@ class BilevelTrainer(BaseTrainer):
     :param centralised: centralised critics (MA-DDPG) or independent learners.
     :param seed: seed of everything (models, noise, training days).
     :param algo: the algorithm's name in manifests and logs.
-    :param run_dir: where logs, evaluations, the best model and checkpoints go (``None``:
-        nowhere; nothing is written).
-    :param eval_freq: evaluate every this many lower steps (0: never).
-    :param eval_at_start: also evaluate the untrained agents before the first step (with
-        zero-initialised residuals that scores the base controllers, so the best model is never
-        worse than them on the validation days).
-    :param n_eval_episodes: how many validation days an evaluation plays.
-    :param save_freq: checkpoint every this many lower steps (0: only at the end or on a stop).
-    :param save_replay_buffer: put the replay buffers in checkpoints (needed to resume them).
-    :param keep_checkpoints: how many checkpoints to keep (``None``: all).
-    :param log_interval: dump the SB3 logs every this many episodes.
     :param resume_from: a checkpoint folder to continue from (models, buffers, counters and
         generator states); the other arguments must be the original ones.
-    :param verbose: 1 adds SB3's stdout log.
+    :param models: two built models to train (upper, lower) instead of new ones.
+    :param run: the run's options, :class:`~sb3_wsis.hierarchical.base_trainer.RunSettings`
+        (``run_dir``, ``eval_freq`` in lower steps, ``eval_at_start``: with zero-initialised
+        residuals that scores the base controllers, so the best model is never worse than them
+        on the validation days, ...).
     """
 
     def __init__(
@@ -161,32 +154,11 @@ class BilevelTrainer(BaseTrainer):
         centralised: bool = True,
         seed: int = 0,
         algo: str = "pama_ddpg",
-        run_dir: str | Path | None = None,
-        eval_freq: int = 0,
-        n_eval_episodes: int = 1,
-        save_freq: int = 0,
-        save_replay_buffer: bool = False,
-        keep_checkpoints: int | None = None,
-        log_interval: int = 1,
         resume_from: str | Path | None = None,
-        verbose: int = 0,
-        eval_at_start: bool = False,
         models: tuple[PINNDDPG, PINNDDPG] | None = None,
+        **run: Any,
     ) -> None:
-        super().__init__(
-            resolve_config(config, config_overrides),
-            algo,
-            seed,
-            Path(run_dir) if run_dir is not None else None,
-            eval_freq,
-            n_eval_episodes,
-            save_freq,
-            save_replay_buffer,
-            keep_checkpoints,
-            log_interval,
-            verbose,
-            eval_at_start,
-        )
+        super().__init__(resolve_config(config, config_overrides), algo, seed, RunSettings.of(run))
         self.f = self.config.episode.f
         self.hook = UpperAgentHook(self._upper_decision, on_reset=self._on_reset)
         self.env = BilevelTrainingEnv(self.config, upper=self.hook, on_record=self._on_minute)

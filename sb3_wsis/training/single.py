@@ -23,7 +23,7 @@ from stable_baselines3.common.monitor import Monitor
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.controllers.learned import PolicyController
 from sb3_wsis.hierarchical.agents import AgentSettings
-from sb3_wsis.hierarchical.base_trainer import BaseTrainer, log_formats, set_rng_state
+from sb3_wsis.hierarchical.base_trainer import BaseTrainer, RunSettings, log_formats, set_rng_state
 from sb3_wsis.hierarchical.checkpoints import (
     keep_monitor_rows,
     read_trainer_state,
@@ -54,17 +54,9 @@ class SingleAgentTrainer(BaseTrainer):
     :param config: the resolved system config.
     :param settings: the agent's hyperparameters.
     :param seed: the seed.
-    :param run_dir: the run folder (``None``: nothing is written).
-    :param eval_freq: evaluate every this many steps (0: never).
-    :param eval_at_start: also evaluate the untrained agent before the first step.
-    :param n_eval_episodes: validation days per evaluation.
-    :param save_freq: checkpoint every this many steps (0: only at the end or on a stop).
-    :param save_replay_buffer: put the replay buffer in checkpoints.
-    :param keep_checkpoints: how many checkpoints to keep (``None``: all).
-    :param log_interval: dump the logs every this many episodes.
     :param resume_from: a checkpoint folder to continue from.
     :param algo: the algorithm's name in manifests.
-    :param verbose: 1 adds SB3's stdout log.
+    :param run: the run's options, :class:`~sb3_wsis.hierarchical.base_trainer.RunSettings`.
     """
 
     clock: ClassVar[str] = "joint"
@@ -74,32 +66,12 @@ class SingleAgentTrainer(BaseTrainer):
         config: WSISConfig,
         settings: AgentSettings,
         seed: int = 0,
-        run_dir: Path | None = None,
-        eval_freq: int = 0,
-        n_eval_episodes: int = 1,
-        save_freq: int = 0,
-        save_replay_buffer: bool = False,
-        keep_checkpoints: int | None = None,
-        log_interval: int = 1,
         resume_from: Path | None = None,
         algo: str = "ddpg",
-        verbose: int = 0,
-        eval_at_start: bool = False,
+        **run: Any,
     ) -> None:
-        super().__init__(
-            config,
-            algo,
-            seed,
-            run_dir,
-            eval_freq,
-            n_eval_episodes,
-            save_freq,
-            save_replay_buffer,
-            keep_checkpoints,
-            log_interval,
-            verbose,
-            eval_at_start,
-        )
+        super().__init__(config, algo, seed, RunSettings.of(run))
+        run_dir = self.run_dir
         monitor = str(run_dir / "0.monitor.csv") if run_dir else None
         if resume_from is not None and monitor is not None:
             keep_monitor_rows(Path(monitor), int(read_trainer_state(Path(resume_from))["lower_steps"]))
