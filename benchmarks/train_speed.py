@@ -4,12 +4,16 @@
     python benchmarks/train_speed.py --before-after     # default settings vs the tuned ones
 
 Both train on the lower environment (``sb3_wsis/WSISLower-v0``, one step = one minute) with
-the same networks (default the seed's 400-300-400, ReLU) and batch size (32), after a warm-up
-of ``--warmup`` steps that fills the replay buffers and passes ``learning_starts``, so every
-timed step does one gradient update of the battery agent; PAMA-DDPG also updates its upper
-agent after each of its decisions (every ``f = 5`` minutes: 1/f more updates) and adds the
-PINN term. Reported: environment (lower) steps per second of each, median over interleaved
-repeats, and their ratio. Goal (issue 4): PAMA-DDPG >= 0.9x stock DDPG per lower step.
+the same networks (default the seed's 400-300-400, ReLU) and batch size (32). ``--warmup``
+untimed steps come first (learning starts after 200): they fill the replay buffers and bring
+Adam's state to what a long training runs on (dead ReLU units' moments decay below float32's
+normal range after about 800 updates, ``sb3_wsis/policies/numerics.py``), so every timed step
+does one gradient update of the battery agent in the steady state of a real training; PAMA-DDPG
+also updates its upper agent after each of its decisions (every ``f = 5`` minutes: 1/f more
+updates) and adds the PINN term. Reported: environment (lower) steps per second of stock DDPG,
+of stock DDPG run with subnormals flushed to zero (what PAMA-DDPG's updates do by default; a
+stock user gets it with ``torch.set_flush_denormal(True)``) and of PAMA-DDPG, medians over
+interleaved repeats, and the ratios. Goal (issue 10): PAMA-DDPG >= 1.5x stock DDPG per lower step.
 
 ``--threads`` sets ``torch.set_num_threads`` and ``--adam`` the Adam implementation
 (``default``: torch's choice, the per-tensor loop on CPU; ``foreach``; ``fused``), for both.
@@ -33,13 +37,17 @@ import sb3_wsis
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.hierarchical import AgentSettings, BilevelTrainer
 from sb3_wsis.hierarchical.noise import GaussianNoise
+from sb3_wsis.policies.numerics import flush_denormals
+
+#: Steps before learning starts (the replay buffer's first fill).
+LEARNING_STARTS = 200
 
 
 def optimizer_kwargs(adam: str) -> dict[str, bool]:
     return {} if adam == "default" else {adam: True}
 
 
-def stock_rate(args: argparse.Namespace, seed: int) -> float:
+def stock_rate(args: argparse.Namespace, seed: int, flush: bool = False) -> float:
     env = WSISLowerEnv(args.preset, days="train", config_overrides=overrides(args))
     model = DDPG(
         "MlpPolicy",
@@ -47,16 +55,17 @@ def stock_rate(args: argparse.Namespace, seed: int) -> float:
         learning_rate=1e-2,
         batch_size=args.batch,
         tau=1e-3,
-        learning_starts=args.warmup,
+        learning_starts=LEARNING_STARTS,
         buffer_size=100_000,
         action_noise=GaussianNoise(0.1, 1, seed),
         policy_kwargs={"net_arch": args.net, "optimizer_kwargs": optimizer_kwargs(args.adam)},
         seed=seed,
     )
-    model.learn(args.warmup + 1)
-    t0 = time.perf_counter()
-    model.learn(args.steps, reset_num_timesteps=False)
-    return args.steps / (time.perf_counter() - t0)
+    with flush_denormals(flush):
+        model.learn(args.warmup)
+        t0 = time.perf_counter()
+        model.learn(args.steps, reset_num_timesteps=False)
+        return args.steps / (time.perf_counter() - t0)
 
 
 def pama_rate(args: argparse.Namespace, seed: int) -> float:
@@ -65,16 +74,16 @@ def pama_rate(args: argparse.Namespace, seed: int) -> float:
         "actor_learning_rate": 1e-4,
         "batch_size": args.batch,
         "tau": 1e-3,
-        "learning_starts": args.warmup,
+        "learning_starts": LEARNING_STARTS,
         "buffer_size": 100_000,
         "policy_kwargs": {"net_arch": args.net, "optimizer_kwargs": optimizer_kwargs(args.adam)},
     }
     upper = AgentSettings("CentralisedCriticPolicy", dict(kwargs), "normal", 0.1)
     lower = AgentSettings("CentralisedCriticPolicy", dict(kwargs, omega_f=0.1), "normal", 0.1)
     trainer = BilevelTrainer(args.preset, upper, lower, config_overrides=overrides(args), seed=seed)
-    trainer.learn(args.warmup + 1)
+    trainer.learn(args.warmup)
     t0 = time.perf_counter()
-    trainer.learn(args.warmup + 1 + args.steps)
+    trainer.learn(args.warmup + args.steps)
     return args.steps / (time.perf_counter() - t0)
 
 
@@ -82,15 +91,17 @@ def overrides(args: argparse.Namespace) -> dict[str, float | int]:
     return {"reward.scale": 0.01, "episode.minutes": args.minutes}
 
 
-def measure(args: argparse.Namespace) -> tuple[float, float]:
-    """Median steps/s of stock DDPG and PAMA-DDPG, interleaved so load changes hit both."""
+def measure(args: argparse.Namespace) -> tuple[float, float, float]:
+    """Median steps/s of stock DDPG, stock DDPG with subnormals flushed, and PAMA-DDPG,
+    interleaved so load changes hit all three."""
     if args.threads:
         th.set_num_threads(args.threads)
-    stock, pama = [], []
+    stock, flushed, pama = [], [], []
     for r in range(args.repeats):
         stock.append(stock_rate(args, r))
+        flushed.append(stock_rate(args, r, flush=True))
         pama.append(pama_rate(args, r))
-    return statistics.median(stock), statistics.median(pama)
+    return statistics.median(stock), statistics.median(flushed), statistics.median(pama)
 
 
 def _spin() -> None:
@@ -98,10 +109,11 @@ def _spin() -> None:
         pass
 
 
-def report(label: str, args: argparse.Namespace, stock: float, pama: float) -> None:
+def report(label: str, args: argparse.Namespace, stock: float, flushed: float, pama: float) -> None:
     print(
         f"{label:28s} threads={th.get_num_threads()} adam={args.adam:8s} "
-        f"stock DDPG {stock:7.1f} steps/s   PAMA-DDPG {pama:7.1f} steps/s   ratio {pama / stock:.2f}",
+        f"stock DDPG {stock:7.1f}   stock DDPG flushed {flushed:7.1f}   PAMA-DDPG {pama:7.1f} steps/s   "
+        f"PAMA/stock {pama / stock:.2f}   PAMA/flushed stock {pama / flushed:.2f}",
         flush=True,
     )
 
@@ -110,9 +122,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--steps", type=int, default=1500, help="timed lower steps per run")
+    parser.add_argument("--steps", type=int, default=1000, help="timed lower steps per run")
     parser.add_argument(
-        "--warmup", type=int, default=200, help="steps before the timed ones (learning_starts)"
+        "--warmup",
+        type=int,
+        default=2000,
+        help="untimed steps before the timed ones (learning starts at 200)",
     )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")

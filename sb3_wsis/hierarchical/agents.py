@@ -64,6 +64,7 @@ MODEL_KEYS = (
     "target_policy_noise",
     "target_noise_clip",
     "action_l2",
+    "flush_denormals",
     "policy_kwargs",
     "device",
 )

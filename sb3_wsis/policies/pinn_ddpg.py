@@ -25,7 +25,8 @@ learning rate, as the seed's Table 1 does (critic 1e-2, actor 1e-4); SB3's DDPG 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from typing import Any, ClassVar, TypeVar
 
@@ -40,6 +41,7 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_
 from stable_baselines3.td3.policies import TD3Policy
 from torch.nn import functional as F
 
+from sb3_wsis.policies import numerics
 from sb3_wsis.policies.centralised import LOCAL_KEY, CentralisedCriticPolicy
 
 SelfPINNDDPG = TypeVar("SelfPINNDDPG", bound="PINNDDPG")
@@ -99,6 +101,20 @@ class PhysicsSpec:
         return asdict(self)
 
 
+@contextmanager
+def frozen(module: th.nn.Module) -> Iterator[None]:
+    """Inside the block, ``module``'s parameters record no gradient (autograd still flows
+    through it to its inputs); outside, each is as it was."""
+    params = [p for p in module.parameters() if p.requires_grad]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p in params:
+            p.requires_grad_(True)
+
+
 def power_smoothing_residual(observations: PyTorchObs, actions: th.Tensor, spec: PhysicsSpec) -> th.Tensor:
     """Residual of ``dP_G/dt = 0`` (Eqs. 35-37) per sample, in units of the ramp limit.
 
@@ -142,6 +158,10 @@ class PINNDDPG(DDPG):
     :param target_noise_clip: its clip (0, DDPG's value, switches the smoothing off).
     :param action_l2: weight of the mean squared action in the actor loss (0: none); for a
         residual policy, a penalty on leaving the base controller.
+    :param flush_denormals: run the updates with subnormal numbers flushed to zero
+        (:mod:`sb3_wsis.policies.numerics`: the same algorithm, up to 20 times faster Adam steps
+        once dead units' Adam state decays below 1e-38); ``False`` keeps IEEE subnormals, which
+        is what makes ``omega_f = 0`` SB3's DDPG bit for bit over any length of training.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
@@ -175,6 +195,7 @@ class PINNDDPG(DDPG):
         target_policy_noise: float = 0.1,
         target_noise_clip: float = 0.0,
         action_l2: float = 0.0,
+        flush_denormals: bool = True,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         verbose: int = 0,
@@ -194,6 +215,7 @@ class PINNDDPG(DDPG):
         # Set before super().__init__(), which calls _setup_model().
         self.physics_loss_kind = physics_loss
         self.action_l2 = float(action_l2)
+        self.flush_denormals = bool(flush_denormals)
         self.omega_u = float(omega_u)
         self.omega_f = float(omega_f)
         self.physics_spec = dict(physics_spec) if physics_spec is not None else None
@@ -278,7 +300,11 @@ class PINNDDPG(DDPG):
             ``omega_f = 0``, ``None`` without a physics spec).
         """
         actions = self.actor(observations)
-        q_term = -self.critic.q1_forward(observations, actions).mean()
+        with frozen(self.critic):
+            # Only the actor learns from this loss: its backward needs the critic's input
+            # gradient, not its weight gradients (a third of a backward pass saved; the critic's
+            # gradients were discarded before its next step anyway).
+            q_term = -self.critic.q1_forward(observations, actions).mean()
         loss = self.omega_u * q_term
         if self.action_l2 > 0.0:
             # A residual policy's correction costs its square: it leaves the base controller
@@ -295,6 +321,10 @@ class PINNDDPG(DDPG):
         return loss + self.omega_f * physics, physics
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        with numerics.flush_denormals(self.flush_denormals):
+            self._train(gradient_steps, batch_size)
+
+    def _train(self, gradient_steps: int, batch_size: int) -> None:
         # TD3.train (stable-baselines3 2.9.2) with the actor loss factored out; keep it in step
         # with upstream: n-step discounts, target noise draws and batch-norm statistics.
         self.policy.set_training_mode(True)

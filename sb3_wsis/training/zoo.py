@@ -347,6 +347,8 @@ def parse_agent(entry: Mapping[str, Any], where: str, role: str | None = None) -
             kwargs[key] = _float(v, key, 0.0, 10.0)
         elif key in ("omega_u", "omega_f"):
             kwargs[key] = _float(v, key, 0.0, 1e6)
+        elif key == "flush_denormals":
+            kwargs[key] = _bool(v, key)
         elif key == "noise_type":
             if v is not None and v not in NOISE_TYPES:
                 raise ConfigError(
