@@ -113,3 +113,14 @@ def test_training_stores_each_agents_view_of_the_other() -> None:
     assert np.array_equal(glob[1:, 3], lower.actions[f - 1 : 30 - 1 : f, 0, 0])
     # The actors' observations are the environments' own.
     assert np.array_equal(upper.observations["local"][:6, 0], local[::f][:, :3])
+
+
+def test_training_mode_switches_actor_and_critic_and_leaves_the_targets() -> None:
+    """The flat switch does what TD3Policy.set_training_mode does, module for module."""
+    policy = lower_model().policy
+    for mode in (True, False, True):
+        policy.set_training_mode(mode)
+        assert policy.training is mode
+        assert all(m.training is mode for net in (policy.actor, policy.critic) for m in net.modules())
+        targets = (policy.actor_target, policy.critic_target)
+        assert not any(m.training for net in targets for m in net.modules())

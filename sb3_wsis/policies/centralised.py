@@ -117,6 +117,22 @@ class CentralisedCriticPolicy(TD3Policy):
             share_features_extractor=False,
         )
 
+    def set_training_mode(self, mode: bool) -> None:
+        """Put the actor and the critic in training (or evaluation) mode, as
+        ``TD3Policy.set_training_mode`` does (the target networks stay in evaluation mode).
+
+        SB3 switches twice a step (``predict`` to act, ``train`` to learn), and ``Module.train``
+        walks the tree recursively through generators each time; a flat list of the modules,
+        made once, does the same for a fraction of the cost.
+        """
+        modules: list[nn.Module] | None = self.__dict__.get("_mode_modules")
+        if modules is None:
+            # Kept out of nn.Module's registries: the list is a view, not a submodule.
+            modules = self.__dict__["_mode_modules"] = [*self.actor.modules(), *self.critic.modules()]
+        for module in modules:
+            module.training = mode
+        self.training = mode
+
     def _keys_extractor(self, keys: list[str]) -> BaseFeaturesExtractor:
         return self.features_extractor_class(
             self.observation_space, keys=keys, **self.features_extractor_kwargs

@@ -102,10 +102,10 @@ class PhysicsSpec:
 
 
 @contextmanager
-def frozen(module: th.nn.Module) -> Iterator[None]:
-    """Inside the block, ``module``'s parameters record no gradient (autograd still flows
-    through it to its inputs); outside, each is as it was."""
-    params = [p for p in module.parameters() if p.requires_grad]
+def frozen(parameters: Iterable[th.nn.Parameter]) -> Iterator[None]:
+    """Inside the block, these parameters record no gradient (autograd still flows through
+    their module to its inputs); outside, each is as it was."""
+    params = [p for p in parameters if p.requires_grad]
     for p in params:
         p.requires_grad_(False)
     try:
@@ -113,6 +113,33 @@ def frozen(module: th.nn.Module) -> Iterator[None]:
     finally:
         for p in params:
             p.requires_grad_(True)
+
+
+@dataclass(frozen=True)
+class UpdateTensors:
+    """The parameters one update touches, listed once per policy: ``Module.parameters()`` walks
+    the module tree at every call, four times per soft update, which cost about 4 % of a
+    training step of the seed's networks (``docs/benchmarks.md``).
+
+    :param policy: the policy they belong to (a new policy, as after ``set_parameters`` with a
+        new object, needs a new list).
+    """
+
+    policy: TD3Policy
+    critic: list[th.nn.Parameter]
+    critic_target: list[th.nn.Parameter]
+    actor: list[th.nn.Parameter]
+    actor_target: list[th.nn.Parameter]
+
+    @classmethod
+    def of(cls, policy: TD3Policy) -> UpdateTensors:
+        lists = [
+            list(net.parameters())
+            for net in (policy.critic, policy.critic_target, policy.actor, policy.actor_target)
+        ]
+        if len(lists[0]) != len(lists[1]) or len(lists[2]) != len(lists[3]):
+            raise ValueError("polyak: parameters and targets differ in length")
+        return cls(policy, *lists)
 
 
 def power_smoothing_residual(observations: PyTorchObs, actions: th.Tensor, spec: PhysicsSpec) -> th.Tensor:
@@ -272,7 +299,7 @@ class PINNDDPG(DDPG):
 
     def _excluded_save_params(self) -> list[str]:
         # Rebuilt by _setup_model from the saved plain values.
-        return [*super()._excluded_save_params(), "actor_lr_schedule", "_physics"]
+        return [*super()._excluded_save_params(), "actor_lr_schedule", "_physics", "_tensors"]
 
     def _update_learning_rate(self, optimizers: list[th.optim.Optimizer] | th.optim.Optimizer) -> None:
         if self.actor_lr_schedule is None:
@@ -300,7 +327,7 @@ class PINNDDPG(DDPG):
             ``omega_f = 0``, ``None`` without a physics spec).
         """
         actions = self.actor(observations)
-        with frozen(self.critic):
+        with frozen(self._update_tensors().critic):
             # Only the actor learns from this loss: its backward needs the critic's input
             # gradient, not its weight gradients (a third of a backward pass saved; the critic's
             # gradients were discarded before its next step anyway).
@@ -363,8 +390,9 @@ class PINNDDPG(DDPG):
                 actor_loss.backward()
                 self.actor.optimizer.step()
 
-                self._polyak(self.critic.parameters(), self.critic_target.parameters())
-                self._polyak(self.actor.parameters(), self.actor_target.parameters())
+                tensors = self._update_tensors()
+                self._polyak(tensors.critic, tensors.critic_target)
+                self._polyak(tensors.actor, tensors.actor_target)
                 polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
                 polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
 
@@ -375,17 +403,19 @@ class PINNDDPG(DDPG):
             self.logger.record("train/physics_loss", np.mean(physics_losses))
         self.logger.record("train/critic_loss", np.mean(critic_losses))
 
-    def _polyak(self, params: Iterable[th.Tensor], targets: Iterable[th.Tensor]) -> None:
+    def _update_tensors(self) -> UpdateTensors:
+        cached: UpdateTensors | None = self.__dict__.get("_tensors")
+        if cached is None or cached.policy is not self.policy:
+            cached = self._tensors = UpdateTensors.of(self.policy)
+        return cached
+
+    def _polyak(self, params: list[th.nn.Parameter], targets: list[th.nn.Parameter]) -> None:
         """Eq. (33), ``target <- (1 - tau) target + tau param``: SB3's ``polyak_update`` as two
         multi-tensor calls instead of two per tensor (the same operations in the same order, so
         the same numbers; ``tests/test_pinn_ddpg.py`` checks it against stock DDPG)."""
         with th.no_grad():
-            target_list = [t.data for t in targets]
-            param_list = [p.data for p in params]
-            if len(target_list) != len(param_list):
-                raise ValueError("polyak: parameters and targets differ in length")
-            th._foreach_mul_(target_list, 1 - self.tau)
-            th._foreach_add_(target_list, param_list, alpha=self.tau)
+            th._foreach_mul_(targets, 1 - self.tau)
+            th._foreach_add_(targets, params, alpha=self.tau)
 
     def learn(
         self: SelfPINNDDPG,
