@@ -80,6 +80,8 @@ def pama_rate(args: argparse.Namespace, seed: int) -> float:
     }
     upper = AgentSettings("CentralisedCriticPolicy", dict(kwargs), "normal", 0.1)
     lower = AgentSettings("CentralisedCriticPolicy", dict(kwargs, omega_f=0.1), "normal", 0.1)
+    if args.pama_ieee:
+        upper, lower = (a.with_kwargs(flush_denormals=False) for a in (upper, lower))
     trainer = BilevelTrainer(args.preset, upper, lower, config_overrides=overrides(args), seed=seed)
     trainer.learn(args.warmup)
     t0 = time.perf_counter()
@@ -138,6 +140,9 @@ def main() -> None:
     parser.add_argument("--preset", default="realistic")
     parser.add_argument(
         "--before-after", action="store_true", help="default settings, then threads=1 + fused Adam"
+    )
+    parser.add_argument(
+        "--pama-ieee", action="store_true", help="PAMA-DDPG keeps IEEE subnormals (flush_denormals: false)"
     )
     parser.add_argument("--hog", type=int, default=0, help="busy processes running meanwhile (shared cores)")
     args = parser.parse_args()
