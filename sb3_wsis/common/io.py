@@ -23,11 +23,13 @@ from sb3_wsis.errors import UserError
 
 try:
     import fcntl
+
+    _HAS_FLOCK = True
 except ImportError:  # not POSIX: temporaries are never judged abandoned
-    fcntl = None  # type: ignore[assignment]
+    _HAS_FLOCK = False
 
 
-def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
     """Write ``path`` through a temporary file in the same folder, then rename it into place.
 
     A kill at any moment leaves either the previous file or the complete new one, because a
@@ -56,7 +58,7 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
 
 def _lock(fd: int, blocking: bool) -> bool:
     """Take the exclusive ``flock`` of ``fd``; ``False`` if another process holds it."""
-    if fcntl is None:
+    if not _HAS_FLOCK:
         return not blocking
     try:
         fcntl.flock(fd, fcntl.LOCK_EX if blocking else fcntl.LOCK_EX | fcntl.LOCK_NB)

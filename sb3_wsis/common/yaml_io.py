@@ -17,8 +17,9 @@ Each failure is a :class:`~sb3_wsis.errors.ConfigError` whose message starts wit
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -31,7 +32,12 @@ MAX_NODES = 100_000
 MAX_ECHO = 200
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
-_Base: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when built with it
+if TYPE_CHECKING:
+    # Both loaders construct with SafeConstructor's methods, the ones StrictLoader overrides;
+    # mypy needs one static base class to check those overrides against.
+    _Base = yaml.SafeLoader
+else:
+    _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when built with it
 
 
 class _Refused(yaml.YAMLError):
@@ -87,14 +93,16 @@ def _children(node: yaml.Node) -> list[yaml.Node]:
     return []
 
 
-class StrictLoader(_Base):  # type: ignore[valid-type, misc]
+class StrictLoader(_Base):
     """``SafeLoader`` that refuses duplicate keys, self-reference and documents past :data:`MAX_NODES`."""
 
     def construct_document(self, node: yaml.Node) -> Any:
         _expanded_size(node)
         return super().construct_document(node)
 
-    def construct_mapping(self, node: yaml.Node, deep: bool = False) -> dict[Any, Any]:
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Hashable, Any]:
+        # Typed as SafeConstructor's; a scalar tagged ``!!map`` still arrives here, and
+        # SafeConstructor refuses it with its own message.
         if isinstance(node, yaml.MappingNode):
             first: dict[Any, int] = {}
             for key_node, _ in node.value:

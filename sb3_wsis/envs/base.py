@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -22,10 +22,25 @@ from sb3_wsis.envs.rendering import render_frame
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.rewards import LowerRevenue, lower_reward, upper_reward
 from sb3_wsis.system.config import PRESETS, WSISConfig, load_config
-from sb3_wsis.system.plant import Plant
+from sb3_wsis.system.plant import MinuteRecord, Plant
 from sb3_wsis.system.spaces import ActionScaling, ObservationScales, checked_vector
 
 ConfigLike = WSISConfig | str | Path | Mapping[str, Any] | None
+
+
+def step_info(record: MinuteRecord) -> dict[str, Any]:
+    """``record`` as the ``info`` of a Gymnasium step: the same dict, not a copy.
+
+    Gymnasium types ``info`` as ``dict[str, Any]``, which a TypedDict is at run time but not for
+    a type checker (a plain dict may lose or gain keys).
+    """
+    return cast("dict[str, Any]", record)
+
+
+def minute_record(info: dict[str, Any]) -> MinuteRecord:
+    """The minute's record that a :class:`~sb3_wsis.envs.lower.WSISLowerEnv` step returned as
+    its ``info`` (:func:`step_info`'s inverse: the same dict)."""
+    return cast(MinuteRecord, info)
 
 
 def resolve_config(config: ConfigLike, overrides: Mapping[str, Any] | None = None) -> WSISConfig:
@@ -73,6 +88,9 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
+    # Gymnasium's are any Space; every WSIS environment's are boxes of float32.
+    observation_space: gym.spaces.Box[np.float32]
+    action_space: gym.spaces.Box[np.float32]
 
     def __init__(
         self,
@@ -88,7 +106,7 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ConfigError(f"render_mode: one of {allowed} or None, got {render_mode!r}")
         self.render_mode = render_mode
         # What render() draws: kept only when rendering, so stepping costs nothing more otherwise.
-        self._last_record: Mapping[str, Any] | None = None
+        self._last_record: MinuteRecord | None = None
         self._grid_power: list[float] = []
         if learning_defaults and (config is None or (isinstance(config, str) and config in PRESETS)):
             config_overrides = {**learning_defaults, **dict(config_overrides or {})}
@@ -123,14 +141,14 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """
         return checked_vector(action, self.action_space.shape[0], f"{type(self).__name__} action")
 
-    def _box(self, size: int, bound: float) -> gym.spaces.Box:
+    def _box(self, size: int, bound: float) -> gym.spaces.Box[np.float32]:
         return gym.spaces.Box(-bound, bound, shape=(size,), dtype=np.float32)
 
-    def _obs_space(self, size: int) -> gym.spaces.Box:
+    def _obs_space(self, size: int) -> gym.spaces.Box[np.float32]:
         return self._box(size, self.scales.power_bound)
 
     # -- rewards -----------------------------------------------------------------------------
-    def lower_reward(self, record: Mapping[str, Any]) -> float:
+    def lower_reward(self, record: MinuteRecord) -> float:
         """Reward of the battery agent for one minute, Eqs. (28)-(29), scaled
         (:func:`~sb3_wsis.physics.rewards.lower_reward` of the minute's record).
 
@@ -150,7 +168,7 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             p_wind=record["P_W"],
         )
 
-    def upper_reward(self, record: Mapping[str, Any]) -> float:
+    def upper_reward(self, record: MinuteRecord) -> float:
         """One minute's share of the farm agent's reward, Eqs. (26)-(27), scaled
         (:func:`~sb3_wsis.physics.rewards.upper_reward` of the minute's record).
 
@@ -182,7 +200,7 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Reset inner controllers, take the first decisions, return the first observation."""
         raise NotImplementedError
 
-    def _minute(self, p_request: float) -> dict[str, Any]:
+    def _minute(self, p_request: float) -> MinuteRecord:
         """One minute of the plant with the battery request ``p_request`` (MW): its record."""
         record = self.plant.step(p_request)
         if self.render_mode is not None:
@@ -200,9 +218,8 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return render_frame(self, self._last_record, self._grid_power)
 
     @staticmethod
-    def _inner(
-        controller: BaseController | None, default: type[BaseController], level: str
-    ) -> BaseController:
+    def _inner(controller: object, default: type[BaseController], level: str) -> BaseController:
+        # ``object``: a user may pass anything from untyped code, and this checks it.
         if controller is None:
             return default()
         if not isinstance(controller, BaseController) or controller.level != level:

@@ -12,6 +12,7 @@ from sb3_wsis.controllers.base import EpisodeContext
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
 from sb3_wsis.physics.rewards import induction_penalty
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import JOINT_OBS
 
 
@@ -64,11 +65,11 @@ class WSISJointEnv(WSISEnv):
         n = self.n_turbines
         # Checked whole before the inductions are commanded: a NaN battery request must not
         # leave new inductions behind.
-        action = self._checked_action(action)
-        distance = plant.command_inductions(self.scaling.inductions(action[:n]))
-        p_b = self.scaling.battery_power(action[n])
+        checked = self._checked_action(action)
+        distance = plant.command_inductions(self.scaling.inductions(checked[:n]))
+        p_b = self.scaling.battery_power(checked[n])
         reward = 0.0
-        records = []
+        records: list[MinuteRecord] = []
         for _ in range(self.f):
             record = self._minute(p_b)
             reward += self.lower_reward(record)
@@ -79,6 +80,6 @@ class WSISJointEnv(WSISEnv):
         last = records[-1]
         self._p_w_prev = last["P_W"]
         self._last_wind = (last["wind_speed"], last["wind_direction"], last["price"])
-        info = dict(last)
+        info: dict[str, Any] = dict(last)
         info["records"] = records
         return self._observe(), reward, False, plant.done, info

@@ -10,7 +10,8 @@ from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.envs.base import ConfigLike, WSISEnv, step_info
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import LOWER_OBS
 
 
@@ -71,9 +72,9 @@ class WSISLowerEnv(WSISEnv):
             if self.plant.t % self.f == 0:
                 self._decide_upper()
             obs = self.lower_observation()
-        return obs, reward, False, truncated, record
+        return obs, reward, False, truncated, step_info(record)
 
-    def _final_observation(self, record: Mapping[str, Any]) -> NDArray[np.float32]:
+    def _final_observation(self, record: MinuteRecord) -> NDArray[np.float32]:
         # After the last minute there is no next wind: repeat the last minute's wind with the
         # new P_G(t-1) and state of charge (only bootstrapping on truncation reads it).
         r = record

@@ -29,14 +29,15 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
-from pettingzoo import ParallelEnv
+from pettingzoo import AECEnv, ParallelEnv
 
 from sb3_wsis.controllers.base import EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.base import ConfigLike
+from sb3_wsis.envs.base import ConfigLike, minute_record
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.errors import ActionError
 from sb3_wsis.registration import LEARNING_DEFAULTS
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import UPPER_OBS
 
 FARM, BATTERY = "farm", "battery"
@@ -63,7 +64,11 @@ class _FarmCommand(GreedyUpper):
         return action
 
 
-class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]):
+#: An agent's action; PettingZoo's AEC form steps an agent that is done with ``None``.
+Action = NDArray[np.float32] | None
+
+
+class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], Action]):
     """PettingZoo view of the bi-level problem (module docstring).
 
     :param config: config, preset name, YAML path or mapping (default: the realistic preset).
@@ -73,7 +78,8 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
     :param learning_defaults: as :class:`~sb3_wsis.envs.base.WSISEnv`'s.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {
+    # Not a ClassVar: PettingZoo declares ``metadata`` an instance attribute.
+    metadata: dict[str, Any] = {  # noqa: RUF012
         "name": "wsis_parallel_v0",
         "render_modes": ["rgb_array"],
         "is_parallelizable": True,
@@ -109,11 +115,11 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
             BATTERY: (self._env.observation_space, self._env.action_space),
         }
 
-    def observation_space(self, agent: str) -> gym.Space:
+    def observation_space(self, agent: str) -> gym.spaces.Box[np.float32]:
         """The agent's observation space (the same object at every call, as PettingZoo asks)."""
         return self._spaces[agent][0]
 
-    def action_space(self, agent: str) -> gym.Space:
+    def action_space(self, agent: str) -> gym.spaces.Box[np.float32]:
         """The agent's action space."""
         return self._spaces[agent][1]
 
@@ -122,7 +128,7 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
         return (self._env.plant.t + 1) % self.config.episode.f == 0
 
     def _observations(
-        self, battery: NDArray[np.float32], final: Mapping[str, Any] | None = None
+        self, battery: NDArray[np.float32], final: MinuteRecord | None = None
     ) -> dict[str, NDArray[np.float32]]:
         if final is None:
             return {FARM: self._env.upper_observation(), BATTERY: battery}
@@ -166,7 +172,8 @@ class WSISParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
                 n = self.config.n_turbines
                 raise ActionError(f"actions['farm']: {n} finite numbers in [-1, 1], got {actions[FARM]!r}")
             self._farm.pending = farm
-        battery, battery_reward, terminated, truncated, record = self._env.step(actions[BATTERY])
+        battery, battery_reward, terminated, truncated, info = self._env.step(actions[BATTERY])
+        record = minute_record(info)
         rewards = {FARM: self._env.upper_reward(record), BATTERY: float(battery_reward)}
         observations = self._observations(battery, record if truncated else None)
         terminations = dict.fromkeys(self.agents, bool(terminated))
@@ -197,7 +204,7 @@ def parallel_env(**kwargs: Any) -> WSISParallelEnv:
     return WSISParallelEnv(**kwargs)
 
 
-def env(**kwargs: Any) -> Any:
+def env(**kwargs: Any) -> AECEnv[str, NDArray[np.float32], Action]:
     """The AEC form (PettingZoo's ``env()``), through ``parallel_to_aec``."""
     from pettingzoo.utils.conversions import parallel_to_aec
 

@@ -8,19 +8,32 @@ band the ramp limit allows around the previous minute.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+
+from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import MinuteRecord, Plant
 
 #: Minutes of grid power drawn.
 HISTORY = 60
 
 
+class Rendered(Protocol):
+    """What a frame reads of an environment (a :class:`~sb3_wsis.envs.base.WSISEnv` has it)."""
+
+    @property
+    def config(self) -> WSISConfig: ...
+
+    @property
+    def plant(self) -> Plant: ...
+
+
 def render_frame(
-    env: Any,
-    record: Mapping[str, Any] | None,
+    env: Rendered,
+    record: MinuteRecord | None,
     history: Sequence[float],
     width: int = 720,
     height: int = 300,
@@ -40,7 +53,7 @@ def render_frame(
 
     cfg = env.config
     fig = Figure(figsize=(width / 100, height / 100), dpi=100)
-    FigureCanvasAgg(fig)
+    canvas = FigureCanvasAgg(fig)
     ax_farm, ax_soc, ax_grid = fig.subplots(1, 3, gridspec_kw={"width_ratios": [3, 1, 4]})
     n = cfg.n_turbines
     plant = env.plant
@@ -83,7 +96,6 @@ def render_frame(
     if values.size:
         ax_grid.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    canvas = fig.canvas
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 

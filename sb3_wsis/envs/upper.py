@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from sb3_wsis.controllers.base import BaseController, EpisodeContext, IdleLower
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import UPPER_OBS
 
 
@@ -59,7 +60,7 @@ class WSISUpperEnv(WSISEnv):
         plant = self.plant
         plant.command_inductions(self.scaling.inductions(self._checked_action(action)))
         reward = 0.0
-        records = []
+        records: list[MinuteRecord] = []
         for _ in range(self.f):
             p_b = self.scaling.battery_power(self.lower.act(self.lower_observation())[0])
             record = self._minute(p_b)
@@ -69,9 +70,9 @@ class WSISUpperEnv(WSISEnv):
                 break
         truncated = plant.done
         obs = self.upper_observation() if not truncated else self._last_upper(records[-1])
-        info = dict(records[-1])
+        info: dict[str, Any] = dict(records[-1])
         info["records"] = records
         return obs, reward, False, truncated, info
 
-    def _last_upper(self, record: Mapping[str, Any]) -> NDArray[np.float32]:
+    def _last_upper(self, record: MinuteRecord) -> NDArray[np.float32]:
         return self.scales.upper(record["wind_speed"], record["wind_direction"], record["price"])

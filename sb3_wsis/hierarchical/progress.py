@@ -9,6 +9,7 @@ from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
     Progress,
+    TaskID,
     TextColumn,
     TimeElapsedColumn,
     TimeRemainingColumn,
@@ -40,7 +41,7 @@ class TrainingProgress:
         self._steps = int(start)
         self._eval = "-"
         self._progress: Progress | None = None
-        self._task = None
+        self._task: TaskID | None = None
         self._description = description
         self._t0 = time.perf_counter()
         self._last = 0.0

@@ -34,7 +34,8 @@ class FarmState:
     @property
     def total(self) -> NDArray[np.float64]:
         """Farm power P_W (MW) per minute, Eq. (16)."""
-        return self.power.sum(axis=1)
+        total: NDArray[np.float64] = self.power.sum(axis=1)  # typed: NumPy's axis sum is Any
+        return total
 
 
 class Farm:
@@ -138,7 +139,7 @@ class Farm:
 
     def _delay_minutes(self, speed: float, b: int) -> NDArray[np.intp]:
         """Advection delay (whole minutes) of every pair at free-stream ``speed``."""
-        dx = np.maximum(self.table.downstream[b], 0.0)
+        dx: NDArray[np.float64] = np.maximum(self.table.downstream[b], 0.0)
         if speed <= 0 or not math.isfinite(speed):
             return np.zeros_like(dx, dtype=np.intp)
         return np.rint(dx / (speed * 60.0)).astype(np.intp)

@@ -110,13 +110,17 @@ def combine_deficits(deficits: NDArray[np.float64], how: Combination, axis: int 
     :param how: ``rss`` (root sum of squares), ``linear`` (sum, capped at 1) or ``max``.
     :param axis: axis over upstream turbines.
     """
+    # Typed locals: NumPy types a reduction along an axis as Any.
+    total: NDArray[np.float64]
     if how == "rss":
-        return np.sqrt(np.square(deficits).sum(axis=axis))
-    if how == "linear":
-        return np.minimum(deficits.sum(axis=axis), 1.0)
-    if how == "max":
-        return deficits.max(axis=axis)
-    raise ValueError(f"combination must be 'rss', 'linear' or 'max', got {how!r}")
+        total = np.sqrt(np.square(deficits).sum(axis=axis))
+    elif how == "linear":
+        total = np.minimum(deficits.sum(axis=axis), 1.0)
+    elif how == "max":
+        total = deficits.max(axis=axis)
+    else:
+        raise ValueError(f"combination must be 'rss', 'linear' or 'max', got {how!r}")
+    return total
 
 
 def wake_deficit(

@@ -555,7 +555,7 @@ class WSISConfig(_Section):
         :param resolved: write the turbine coordinates explicitly (the run folder's config then
             needs nothing else to rebuild the farm).
         """
-        out = _to_plain(self)
+        out: dict[str, Any] = _to_plain(self)  # a dataclass becomes a dict
         if resolved:
             xs, ys = self.farm.coordinates(self.turbine.diameter)
             out["farm"]["x"], out["farm"]["y"] = list(xs), list(ys)

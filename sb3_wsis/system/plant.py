@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,29 +44,63 @@ from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.engines import pywake_farm
 from sb3_wsis.system.spaces import checked_vector
 
-#: Names of the per-minute record every environment puts in ``info`` (a public contract).
-RECORD_KEYS = (
-    "minute",
-    "wind_speed",
-    "wind_direction",
-    "price",
-    "alpha",
-    "turbine_speed",
-    "turbine_power",
-    "P_W",
-    "P_B",
-    "P_G",
-    "P_FG",
-    "E_B",
-    "soc",
-    "revenue",
-    "C_deg",
-    "P_VG",
-    "P_B_request",
-    "G_L",
-    "G_U",
-    "alpha_command",
-)
+
+class MinuteRecord(TypedDict):
+    """What :meth:`Plant.step` reports of one minute; every environment's ``info`` is one.
+
+    A plain ``dict`` at run time (Gymnasium's ``info`` type; a user may keep or change it): the
+    type only names its keys and their values. Per-turbine values are arrays of ``n`` floats,
+    copies that the plant never touches again.
+
+    :param minute: the minute of the episode (0 first).
+    :param wind_speed: free-stream speed U_inf (m/s).
+    :param wind_direction: wind direction (deg).
+    :param price: electricity price Pr ($/MWh).
+    :param alpha: effective induction of each turbine (what its rotor ran at: parked outside
+        cut-in and cut-out, lowered at rated power; Eqs. 2-4).
+    :param turbine_speed: incoming rotor speed of each turbine (m/s, Eqs. 5-6).
+    :param turbine_power: power of each turbine (MW, Eq. 1).
+    :param P_W: farm power (MW), Eq. (16).
+    :param P_B: battery power after the safety projection (MW, positive charges), Eqs. (8)-(9).
+    :param P_G: grid power ``P_W - P_B`` (MW), Eq. (17).
+    :param P_FG: grid power fluctuation ``|P_G(t) - P_G(t-1)|`` (MW), Eq. (18).
+    :param E_B: stored energy at the end of the minute (MWh), Eq. (7).
+    :param soc: state of charge, ``E_B`` over the nameplate capacity.
+    :param revenue: ``Pr P_G dt`` ($), the summand of Eq. (14).
+    :param C_deg: degradation cost ($), Eq. (13).
+    :param P_VG: violation penalty (MW), Eqs. (23)-(24).
+    :param P_B_request: the battery power requested before the projection (MW).
+    :param G_L: the battery's safety penalty (MW), Eq. (29).
+    :param G_U: induction clipping distance commanded since the previous minute (Eq. 27
+        without kappa): non-zero only on a decision's minute.
+    :param alpha_command: the inductions commanded and held this minute, after Eq. (25)'s clip.
+    """
+
+    minute: int
+    wind_speed: float
+    wind_direction: float
+    price: float
+    alpha: NDArray[np.float64]
+    turbine_speed: NDArray[np.float64]
+    turbine_power: NDArray[np.float64]
+    P_W: float
+    P_B: float
+    P_G: float
+    P_FG: float
+    E_B: float
+    soc: float
+    revenue: float
+    C_deg: float
+    P_VG: float
+    P_B_request: float
+    G_L: float
+    G_U: float
+    alpha_command: NDArray[np.float64]
+
+
+#: Names of the per-minute record every environment puts in ``info`` (a public contract), in
+#: :class:`MinuteRecord`'s order.
+RECORD_KEYS: tuple[str, ...] = tuple(MinuteRecord.__annotations__)
 #: Keys of :data:`RECORD_KEYS` that hold one value per turbine.
 PER_TURBINE_KEYS = ("alpha", "turbine_speed", "turbine_power", "alpha_command")
 
@@ -263,6 +297,8 @@ class Plant:
             return self._memo_block(t)
         if self._delay:
             hist = self._alpha_history[:t]
+            # The config allows the advection delay on the Jensen farm only.
+            assert isinstance(self.farm, Farm)
             block = (
                 self.farm.evaluate_delayed(self._speed[t], self._direction[t], self.alpha_command, hist)
                 if t > 0
@@ -307,11 +343,11 @@ class Plant:
         return self._speed[t], self._direction[t], self._price[t]
 
     # -- one minute ----------------------------------------------------------------------------
-    def step(self, p_request: float) -> dict[str, Any]:
+    def step(self, p_request: float) -> MinuteRecord:
         """Simulate the current minute with the requested battery power.
 
         :param p_request: requested battery power (MW, positive charges).
-        :return: the minute's record (keys :data:`RECORD_KEYS`; per-turbine values are arrays).
+        :return: the minute's record.
         """
         if self.done:
             raise RuntimeError("the episode is over: call reset()")
@@ -333,7 +369,7 @@ class Plant:
         alpha = block.alpha[row].copy()
         if self._delay:
             self._alpha_history[t] = alpha
-        record = {
+        record: MinuteRecord = {
             "minute": t,
             "wind_speed": self._speed[t],
             "wind_direction": self._direction[t],

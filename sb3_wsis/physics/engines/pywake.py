@@ -61,7 +61,9 @@ def power_ct_function(turbine: TurbineModel) -> Any:
     """
     from py_wake.wind_turbines.power_ct_functions import PowerCtFunction
 
-    def power_ct(ws: NDArray[np.float64], induction: NDArray[np.float64], run_only: int) -> NDArray:
+    def power_ct(
+        ws: NDArray[np.float64], induction: NDArray[np.float64], run_only: int
+    ) -> NDArray[np.float64]:
         a_eff = effective_induction(ws, induction, turbine)
         if run_only == 0:
             return disk_power(ws, a_eff, turbine) * 1e6
