@@ -154,12 +154,14 @@ class CleanedRecord:
     @property
     def first_date(self) -> dt.date:
         """First calendar day of the record."""
-        return self.days.index[0]
+        first: dt.date = self.days.index[0]
+        return first
 
     @property
     def last_date(self) -> dt.date:
         """Last calendar day of the record."""
-        return self.days.index[-1]
+        last: dt.date = self.days.index[-1]
+        return last
 
     def require_valid(self, date: dt.date, *, source: str = "the record", direction: bool = False) -> None:
         """Raise unless ``date`` is a valid day of the record.
@@ -198,7 +200,7 @@ class CleanedRecord:
         return self.frame.loc[start : start + pd.Timedelta(days=1) - pd.Timedelta(minutes=1)]
 
     def _grid_offset(self) -> pd.Timedelta:
-        first = self.frame.index[0]
+        first: pd.Timestamp = self.frame.index[0]
         return first - first.normalize()
 
 

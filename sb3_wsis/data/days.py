@@ -30,7 +30,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 import pandas as pd
@@ -166,7 +166,7 @@ class DayCatalog:
         :param date: calendar day
         :return: mean of the cleaned 10-minute speeds of the day, m/s
         """
-        return float(self.record.days.loc[date, "mean_speed"])
+        return float(self.record.days["mean_speed"].loc[date])
 
 
 def _nearest(dates: list[dt.date], means: np.ndarray, target: float, taken: set[dt.date]) -> dt.date:
@@ -288,7 +288,7 @@ def build_day(
     rows = record.day_frame(day, source=label)
     record.require_valid(day, source=label, direction=require_direction)
     k = record.interval_minutes
-    direction_ok = bool(record.days.loc[day, "direction_valid"])
+    direction_ok = bool(record.days["direction_valid"].loc[day])
     blocks_direction = rows["direction"].to_numpy(dtype=float) if direction_ok else np.full(len(rows), np.nan)
     speed, direction = to_minutes(
         rows["speed"].to_numpy(dtype=float),
@@ -318,11 +318,20 @@ def build_day(
 class SynthesisSettings(Protocol):
     """What :func:`resolve_days` reads from a config section (e.g. the environment's ``data``)."""
 
-    interpolation: str
-    turbulence: str
-    rho: float
-    sigma_ratio: float
-    seed: int
+    @property
+    def interpolation(self) -> Method: ...
+
+    @property
+    def turbulence(self) -> Turbulence: ...
+
+    @property
+    def rho(self) -> float: ...
+
+    @property
+    def sigma_ratio(self) -> float: ...
+
+    @property
+    def seed(self) -> int: ...
 
 
 def _looks_like_path(spec: str, names: set[str]) -> bool:
@@ -415,12 +424,10 @@ def resolve_days(
         malformed CSV or one without a valid day
     """
     # getattr(None, name, default) is the default, so settings=None needs no special case.
-    options = {
-        "method": _setting(method, settings, "interpolation", "linear"),
-        "turbulence": _setting(turbulence, settings, "turbulence", "none"),
-        "rho": _setting(rho, settings, "rho", DEFAULT_RHO),
-        "sigma_ratio": _setting(sigma_ratio, settings, "sigma_ratio", DEFAULT_SIGMA_RATIO),
-    }
+    chosen_method: Method = _setting(method, settings, "interpolation", "linear")
+    chosen_turbulence: Turbulence = _setting(turbulence, settings, "turbulence", "none")
+    chosen_rho = _setting(rho, settings, "rho", DEFAULT_RHO)
+    chosen_sigma_ratio = _setting(sigma_ratio, settings, "sigma_ratio", DEFAULT_SIGMA_RATIO)
     seed = _setting(base_seed, settings, "seed", 0)
     if require_direction is None:
         require_direction = getattr(settings, "direction", "fixed") == "measured"
@@ -447,16 +454,30 @@ def resolve_days(
         pairs = _named_dates(text, cat)
 
     def rng_for(day: dt.date) -> np.random.Generator | None:
-        return day_seed(seed, day) if options["turbulence"] == "ar1" else None
+        return day_seed(seed, day) if chosen_turbulence == "ar1" else None
 
     return [
-        build_day(cat, day, name=name, rng=rng_for(day), require_direction=require_direction, **options)
+        build_day(
+            cat,
+            day,
+            name=name,
+            rng=rng_for(day),
+            require_direction=require_direction,
+            method=chosen_method,
+            turbulence=chosen_turbulence,
+            rho=chosen_rho,
+            sigma_ratio=chosen_sigma_ratio,
+        )
         for name, day in pairs
     ]
 
 
-def _setting(explicit: object, settings: object, attribute: str, default: object) -> object:
-    return explicit if explicit is not None else getattr(settings, attribute, default)
+_T = TypeVar("_T")
+
+
+def _setting(explicit: _T | None, settings: object, attribute: str, default: _T) -> _T:
+    value: _T = explicit if explicit is not None else getattr(settings, attribute, default)
+    return value
 
 
 def user_catalog(path: str | Path, columns: str | None = None) -> DayCatalog:
@@ -472,7 +493,8 @@ def user_catalog(path: str | Path, columns: str | None = None) -> DayCatalog:
     record = clean_record(frame)
     label = f"user CSV {Path(path).name}"
     if not record.valid_dates:
-        reasons = "; ".join(f"{d.isoformat()}: {r}" for d, r in record.days["reason"].head(3).items())
+        first = record.days["reason"].head(3)
+        reasons = "; ".join(f"{d.isoformat()}: {r}" for d, r in zip(first.index, first, strict=True))
         raise DataError(f"{path}: no day is complete after cleaning ({len(record.days)} days; {reasons})")
     return DayCatalog(
         record=record, test_days=MappingProxyType({}), validation_days=(), train_days=(), source=label

@@ -113,7 +113,8 @@ def interpolate_nodes(nodes: np.ndarray, block_minutes: int) -> np.ndarray:
     :return: ``nodes.size * block_minutes`` values
     """
     minutes = np.arange(nodes.size * block_minutes, dtype=float)
-    return np.interp(minutes, block_centres(nodes.size, block_minutes), nodes)
+    values: np.ndarray = np.interp(minutes, block_centres(nodes.size, block_minutes), nodes)
+    return values
 
 
 def block_means(values: np.ndarray, block_minutes: int) -> np.ndarray:
@@ -123,7 +124,8 @@ def block_means(values: np.ndarray, block_minutes: int) -> np.ndarray:
     :param block_minutes: minutes per block
     :return: one mean per block
     """
-    return values.reshape(-1, block_minutes).mean(axis=1)
+    means: np.ndarray = values.reshape(-1, block_minutes).mean(axis=1)  # typed: NumPy's is Any
+    return means
 
 
 def ar1_block_mean_variance(rho: float, block_minutes: int) -> float:
@@ -181,8 +183,9 @@ def ar1_turbulence(
     sigma = np.repeat(stds * scale, block_minutes)
     innovations = rng.standard_normal(sigma.size) * sigma
     innovations[1:] *= np.sqrt(1.0 - rho**2)  # the first value is drawn from the stationary law
-    fluctuation = lfilter([1.0], [1.0, -rho], innovations)
-    return fluctuation - np.repeat(block_means(fluctuation, block_minutes), block_minutes)
+    fluctuation: np.ndarray = lfilter([1.0], [1.0, -rho], innovations)
+    demeaned: np.ndarray = fluctuation - np.repeat(block_means(fluctuation, block_minutes), block_minutes)
+    return demeaned
 
 
 def circular_to_minutes(directions: np.ndarray, block_minutes: int) -> np.ndarray:
@@ -289,5 +292,6 @@ def to_minutes(
     nodes = mean_preserving_nodes(means, block_minutes) if method == "mean_preserving" else means
     speed = interpolate_nodes(nodes, block_minutes)
     if turbulence == "ar1" and block_minutes > 1:
+        assert rng is not None  # refused above
         speed = speed + ar1_turbulence(stds, block_minutes, rho=rho, sigma_ratio=sigma_ratio, rng=rng)
     return np.maximum(speed, 0.0), circular_to_minutes(directions, block_minutes)

@@ -249,7 +249,7 @@ def load_user_csv(path: str | Path, columns: str | Mapping[str, str] | None = No
     header_row, header = numbered[0]
     if header_row != 1:
         raise DataError(f"{path}: row 1 is empty; the first row must be the header")
-    columns = _map_header(path, header, parse_columns(columns))
+    positions = _map_header(path, header, parse_columns(columns))
     data = numbered[1:]
     if not data:
         raise DataError(f"{path}: has a header but no data rows")
@@ -260,17 +260,17 @@ def load_user_csv(path: str | Path, columns: str | Mapping[str, str] | None = No
     rows = np.array([n for n, _ in data])
 
     def cells(canonical: str) -> list[str]:
-        i = columns[canonical]
+        i = positions[canonical]
         return [r[i] if i < len(r) else "" for _, r in data]
 
     def name(canonical: str) -> str:
-        return header[columns[canonical]].strip()
+        return header[positions[canonical]].strip()
 
     index = _timestamps(path, cells("timestamp"), rows, name("timestamp"))
     _check_order_and_interval(path, index, rows, name("timestamp"))
     frame = pd.DataFrame(index=pd.DatetimeIndex(index, name="timestamp"))
     for canonical in ("speed", "speed_std", "direction", "price"):
-        if canonical in columns:
+        if canonical in positions:
             frame[canonical] = _numbers(path, cells(canonical), rows, canonical, name(canonical))
         elif canonical != "price":
             frame[canonical] = np.nan
