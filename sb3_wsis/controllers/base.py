@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,6 +27,9 @@ from sb3_wsis.system.plant import WindSeries, turbine_model
 from sb3_wsis.system.spaces import ActionScaling
 
 Level = Literal["upper", "lower", "joint"]
+#: An action in a level's [-1, 1] box: float32 as the environments' spaces are, or float64 where
+#: a planned value must reach the plant unrounded (the MPC and oracle batteries).
+Action = NDArray[np.float32] | NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -47,9 +50,9 @@ class BaseController(ABC):
     """A controller of one level; subclasses implement :meth:`act`."""
 
     #: The level this controller acts for.
-    level: ClassVar[Level]
+    level: Level
     #: Short name used on the command line and in reports.
-    name: ClassVar[str] = "controller"
+    name: str = "controller"
 
     def __init__(self) -> None:
         self.context: EpisodeContext | None = None
@@ -61,15 +64,15 @@ class BaseController(ABC):
         self.scaling = ActionScaling.from_config(context.config)
 
     @abstractmethod
-    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+    def act(self, obs: NDArray[np.float32]) -> Action:
         """Action for ``obs`` in the level's [-1, 1] box."""
 
 
 class GreedyUpper(BaseController):
     """Every turbine at ``cos(yaw)/3``: the no-wake analytical optimum (seed section 4.3)."""
 
-    level: ClassVar[Level] = "upper"
-    name: ClassVar[str] = "greedy"
+    level: Level = "upper"
+    name: str = "greedy"
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
@@ -84,8 +87,8 @@ class GreedyUpper(BaseController):
 class IdleLower(BaseController):
     """The battery does nothing: ``P_B = 0`` every minute (the no-battery plant)."""
 
-    level: ClassVar[Level] = "lower"
-    name: ClassVar[str] = "idle"
+    level: Level = "lower"
+    name: str = "idle"
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)

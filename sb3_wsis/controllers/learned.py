@@ -10,7 +10,7 @@ decentralised execution of MA-DDPG, and the actor never reads ``global``.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from gymnasium import spaces
@@ -50,20 +50,17 @@ class PolicyController(BaseController):
     :param name: label in reports.
     """
 
-    level: ClassVar[Level]
-
     def __init__(self, model: Predictor, level: Level, name: str = "learned") -> None:
         super().__init__()
         if level not in _LEVELS:
             raise PolicyError(f"policy level: must be one of {list(_LEVELS)}, got {level!r}")
         self.model = model
         # Per instance, as runner.TimedController does: one adapter class serves every level.
-        self.level = level  # type: ignore[misc]
-        self.name = name  # type: ignore[misc]
+        self.level = level
+        self.name = name
         space = getattr(model, "observation_space", None)
-        self._dict_obs = isinstance(space, spaces.Dict)
-        if self._dict_obs and LOCAL_KEY not in space.spaces:  # type: ignore[union-attr]
-            keys = list(space.spaces)  # type: ignore[union-attr]
+        if isinstance(space, spaces.Dict) and LOCAL_KEY not in space.spaces:
+            keys = list(space.spaces)
             raise PolicyError(
                 f"a {level} policy with a Dict observation needs a '{LOCAL_KEY}' key, got {keys}"
             )
@@ -72,9 +69,9 @@ class PolicyController(BaseController):
         super().reset(context)
         obs_size, action_size = expected_shapes(self.level, context.config.n_turbines)
         space = getattr(self.model, "observation_space", None)
-        local = space.spaces[LOCAL_KEY] if self._dict_obs else space  # type: ignore[union-attr]
+        local = space.spaces[LOCAL_KEY] if isinstance(space, spaces.Dict) else space
         action_space = getattr(self.model, "action_space", None)
-        got_obs = None if local is None else int(np.prod(local.shape))
+        got_obs = None if local is None or local.shape is None else int(np.prod(local.shape))
         got_act = None if action_space is None else int(np.prod(action_space.shape))
         if (got_obs is not None and got_obs != obs_size) or (got_act is not None and got_act != action_size):
             raise PolicyError(

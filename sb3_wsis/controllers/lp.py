@@ -53,7 +53,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import cached_property
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
@@ -203,10 +203,13 @@ class _Structure:
     @cached_property
     def a_all(self) -> sp.csr_array:
         """Inequalities stacked over equalities, for :func:`scipy.optimize.milp`."""
-        return sp.vstack([self.a_ub, self.a_eq], format="csr")
+        stacked: sp.csr_array = sp.vstack([self.a_ub, self.a_eq], format="csr")  # typed: the stubs' is Any
+        return stacked
 
 
-def _sparse(shape: tuple[int, int], *entries: tuple[NDArray, NDArray, NDArray]) -> sp.csr_array:
+def _sparse(
+    shape: tuple[int, int], *entries: tuple[NDArray[Any], NDArray[Any], NDArray[Any]]
+) -> sp.csr_array:
     """A CSR matrix from blocks of ``(rows, cols, values)`` triplets."""
     rows, cols, vals = (np.concatenate(parts) for parts in zip(*entries, strict=True))
     return sp.csr_array((vals, (rows, cols)), shape=shape)
@@ -367,7 +370,9 @@ class BatteryLP:
         return _Program(s, w, pr, e0, pg0, term, vo, c, b_ub, b_eq, lb, ub)
 
     def _linprog(self, prog: _Program) -> NDArray[np.float64]:
-        res = linprog(
+        # The stubs take A_ub and A_eq dense and the bounds as (min, max) pairs; HiGHS reads the
+        # sparse matrices and the (n, 2) array of bounds as they are.
+        res = linprog(  # type: ignore[call-overload]
             prog.c,
             A_ub=prog.s.a_ub,
             b_ub=prog.b_ub,

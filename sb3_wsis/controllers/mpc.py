@@ -25,7 +25,7 @@ float32 rounding (e.g. a plant started at another energy).
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,20 +48,23 @@ def check_horizon(horizon: object, minutes: int) -> int:
     :return: the horizon as an int.
     :raises ConfigError: unless ``1 <= horizon <= minutes``.
     """
-    ok = isinstance(horizon, int | np.integer) and not isinstance(horizon, bool)
-    if not ok or not 1 <= int(horizon) <= minutes:  # type: ignore[call-overload]
+    if (
+        isinstance(horizon, bool)
+        or not isinstance(horizon, int | np.integer)
+        or not 1 <= int(horizon) <= minutes
+    ):
         raise ConfigError(
             f"MPC horizon: must be an integer number of minutes in [1, {minutes}] "
             f"(the episode's length), got {horizon!r}"
         )
-    return int(horizon)  # type: ignore[call-overload]
+    return int(horizon)
 
 
 def check_end_rule(end: object) -> EndRule:
     """Validate an episode-end rule (``free`` or ``at-least``)."""
     if end not in ("free", "at-least"):
         raise ConfigError(f"terminal rule at the episode's end: must be 'free' or 'at-least', got {end!r}")
-    return end  # type: ignore[return-value]
+    return end
 
 
 class MPCLower(BaseController):
@@ -86,8 +89,8 @@ class MPCLower(BaseController):
     :param rng: the noisy forecast's generator (or seed).
     """
 
-    level: ClassVar[Level] = "lower"
-    name: ClassVar[str] = "mpc"
+    level: Level = "lower"
+    name: str = "mpc"
 
     def __init__(
         self,
@@ -171,7 +174,7 @@ class MPCLower(BaseController):
         energy, pg = self._state(m)
         return self.lp.solve(p_wind, price, energy, pg, self._terminal(t, horizon, price))
 
-    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float64]:  # type: ignore[override]
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float64]:
         """The first minute of the optimal plan.
 
         The action is float64: a float32 action would round the planned power by ~2e-7 MW and

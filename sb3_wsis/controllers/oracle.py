@@ -27,7 +27,7 @@ objective among those schedules. Its episode objective is at most the plain orac
 from __future__ import annotations
 
 import warnings
-from typing import ClassVar, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,8 +54,8 @@ class OracleLower(BaseController):
         violation count as a MILP.
     """
 
-    level: ClassVar[Level] = "lower"
-    name: ClassVar[str] = "oracle"
+    level: Level = "lower"
+    name: str = "oracle"
 
     def __init__(
         self,
@@ -92,7 +92,7 @@ class OracleLower(BaseController):
         self._warned = False
         self.t = 0
 
-    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float64]:  # type: ignore[override]
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float64]:
         """The planned power of this minute (float64, so the plan is applied exactly)."""
         plan = self.plan
         assert plan is not None and self.scaling is not None, "call reset() first"

@@ -22,9 +22,10 @@ from types import MappingProxyType
 from typing import Any
 
 from sb3_wsis.controllers.base import BaseController, GreedyUpper, IdleLower, Team
+from sb3_wsis.controllers.forecast import ForecastKind
 from sb3_wsis.controllers.lp import require_battery
 from sb3_wsis.controllers.mpc import MPCLower, check_horizon
-from sb3_wsis.controllers.oracle import OracleLower
+from sb3_wsis.controllers.oracle import OracleLower, OracleTerminal
 from sb3_wsis.controllers.smoothing import LowPassLower, MovingAverageLower, RampLimiterLower
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
 from sb3_wsis.errors import ConfigError
@@ -94,10 +95,10 @@ def _rule(cls: type[BaseController]) -> Factory:
     return factory
 
 
-def _mpc(forecast: str) -> Factory:
+def _mpc(forecast: ForecastKind) -> Factory:
     def factory(config: WSISConfig, upper: str = "wake", horizon: int = 60, **options: Any) -> Team:
         horizon = check_horizon(horizon, config.episode.minutes)
-        lower = MPCLower(horizon=horizon, forecast=forecast, upper=_upper(upper), **options)  # type: ignore[arg-type]
+        lower = MPCLower(horizon=horizon, forecast=forecast, upper=_upper(upper), **options)
         extra = {"upper": upper, "horizon": horizon, "forecast": forecast, **options}
         return Team(upper=_upper(upper), lower=lower, extra=extra)
 
@@ -106,9 +107,12 @@ def _mpc(forecast: str) -> Factory:
 
 def _oracle(default_vo: float) -> Factory:
     def factory(
-        config: WSISConfig, upper: str = "wake", terminal: str = "free", vo_weight: float = default_vo
+        config: WSISConfig,
+        upper: str = "wake",
+        terminal: OracleTerminal = "free",
+        vo_weight: float = default_vo,
     ) -> Team:
-        lower = OracleLower(upper=_upper(upper), terminal=terminal, vo_weight=vo_weight)  # type: ignore[arg-type]
+        lower = OracleLower(upper=_upper(upper), terminal=terminal, vo_weight=vo_weight)
         extra = {"upper": upper, "terminal": terminal, "vo_weight": vo_weight}
         return Team(upper=_upper(upper), lower=lower, extra=extra)
 

@@ -34,7 +34,7 @@ import math
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -230,15 +230,13 @@ class ResidualController(BaseController):
     :param name: label in reports.
     """
 
-    level: ClassVar[Level]
-
     def __init__(self, model: Predictor, level: Level, spec: ResidualSpec, name: str = "learned") -> None:
         super().__init__()
         if level not in BASES:
             raise PolicyError(f"a residual policy acts for the upper or lower level, not {level!r}")
         self.model = model
-        self.level = level  # type: ignore[misc]
-        self.name = name  # type: ignore[misc]
+        self.level = level
+        self.name = name
         self.spec = spec
         self.residual = Residual(spec, level)
 

@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 from abc import abstractmethod
 from collections import deque
-from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,7 +49,7 @@ class SocFeedbackLower(BaseController):
         rating of the battery.
     """
 
-    level: ClassVar[Level] = "lower"
+    level: Level = "lower"
 
     def __init__(self, k_soc: float = 1.0, soc_ref: float = 0.5, soc_power_max: float | None = None) -> None:
         super().__init__()
@@ -110,7 +109,7 @@ class RampLimiterLower(SocFeedbackLower):
     :param soc_power_max: see :class:`SocFeedbackLower`.
     """
 
-    name: ClassVar[str] = "ramp-limiter"
+    name: str = "ramp-limiter"
 
     def __init__(
         self,
@@ -140,7 +139,7 @@ class MovingAverageLower(SocFeedbackLower):
     :param soc_power_max: see :class:`SocFeedbackLower`.
     """
 
-    name: ClassVar[str] = "moving-average"
+    name: str = "moving-average"
 
     def __init__(
         self, window: int = 15, k_soc: float = 1.0, soc_ref: float = 0.5, soc_power_max: float | None = None
@@ -176,7 +175,7 @@ class LowPassLower(SocFeedbackLower):
     :param soc_power_max: see :class:`SocFeedbackLower`.
     """
 
-    name: ClassVar[str] = "low-pass"
+    name: str = "low-pass"
 
     def __init__(
         self, tau: float = 10.0, k_soc: float = 1.0, soc_ref: float = 0.5, soc_power_max: float | None = None
@@ -197,8 +196,12 @@ class LowPassLower(SocFeedbackLower):
 
 
 def _positive(value: object, key: str, unit: str, strict: bool) -> None:
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > 0 if strict else value >= 0)  # type: ignore[operator]
+    ok = (
+        isinstance(value, int | float)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and (value > 0 if strict else value >= 0)
+    )
     if not ok:
         raise ConfigError(f"smoothing {key}: must be {'>' if strict else '>='} 0 {unit}, got {value!r}")
 

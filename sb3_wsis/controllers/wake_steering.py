@@ -24,7 +24,7 @@ coincide. The direction bins stay the planning model's, so both rules switch at 
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal, cast
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -81,7 +81,7 @@ def _checked_model(model: object) -> Model:
     """
     if model not in MODELS:
         raise ConfigError(f"wake-aware upper level: model must be one of {', '.join(MODELS)}, got {model!r}")
-    return cast(Model, model)
+    return model
 
 
 def _model_farm(config: WSISConfig, model: Model) -> FarmEngine:
@@ -181,8 +181,8 @@ class WakeSteeringUpper(BaseController):
         plant's own engine: the best static rule on a plant the model does not describe).
     """
 
-    level: ClassVar[Level] = "upper"
-    name: ClassVar[str] = "wake-steering"
+    level: Level = "upper"
+    name: str = "wake-steering"
 
     def __init__(self, reference_speed: float = REFERENCE_SPEED, model: Model = "planning") -> None:
         super().__init__()

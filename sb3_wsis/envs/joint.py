@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import EpisodeContext
+from sb3_wsis.controllers.base import Action, EpisodeContext
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
 from sb3_wsis.physics.rewards import induction_penalty
@@ -54,9 +54,7 @@ class WSISJointEnv(WSISEnv):
         soc = plant.energy / self.config.battery.capacity
         return self.scales.lower(*wind, plant.p_grid_prev, self._p_w_prev, soc)
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Action) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``f`` minutes (fewer at the episode's end).
 
         :raise ActionError: ``action`` is not ``n + 1`` finite numbers (nothing is simulated).

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
+from sb3_wsis.controllers.base import Action, BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv, step_info
 from sb3_wsis.system.plant import MinuteRecord
@@ -56,9 +56,7 @@ class WSISLowerEnv(WSISEnv):
         action = self.upper.act(self.upper_observation())
         self.plant.command_inductions(self.scaling.inductions(action))
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Action) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Simulate one minute with the battery power ``action``.
 
         :raise ActionError: ``action`` is not one finite number (nothing is simulated).

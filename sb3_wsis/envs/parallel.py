@@ -24,7 +24,7 @@ charge and the grid power against its allowed band, as every WSIS environment's 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -47,7 +47,7 @@ class _FarmCommand(GreedyUpper):
     """The upper controller inside the battery environment: plays the farm agent's last
     committed action, or the greedy inductions before its first one."""
 
-    name: ClassVar[str] = "farm agent (PettingZoo)"
+    name: str = "farm agent (PettingZoo)"
 
     def __init__(self) -> None:
         super().__init__()

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import BaseController, EpisodeContext, IdleLower
+from sb3_wsis.controllers.base import Action, BaseController, EpisodeContext, IdleLower
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
 from sb3_wsis.system.plant import MinuteRecord
@@ -50,9 +50,7 @@ class WSISUpperEnv(WSISEnv):
         self.lower.reset(context)
         return self.upper_observation()
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Action) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold the inductions ``action`` for ``f`` minutes (fewer at the episode's end).
 
         :raise ActionError: ``action`` is not one finite number per turbine (nothing is simulated).

@@ -10,37 +10,36 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper, IdleLower, Level, Team
+from sb3_wsis.controllers.base import Action, BaseController, EpisodeContext, GreedyUpper, IdleLower, Team
 from sb3_wsis.data.days import WindDay
+from sb3_wsis.envs.base import minute_record
 from sb3_wsis.envs.joint import WSISJointEnv
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.evaluation.metrics import episode_metrics, records_frame
 from sb3_wsis.system.config import WSISConfig
+from sb3_wsis.system.plant import MinuteRecord
 
 
 class TimedController(BaseController):
     """Wraps a controller and records the wall-clock time of each decision."""
 
-    level: ClassVar[Level]
-
     def __init__(self, inner: BaseController) -> None:
         super().__init__()
         self.inner = inner
-        self.level = inner.level  # type: ignore[misc]
-        self.name = inner.name  # type: ignore[misc]
+        self.level = inner.level
+        self.name = inner.name
         self.seconds: list[float] = []
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
         self.inner.reset(context)
 
-    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+    def act(self, obs: NDArray[np.float32]) -> Action:
         t0 = time.perf_counter()
         action = self.inner.act(obs)
         self.seconds.append(time.perf_counter() - t0)
@@ -69,7 +68,7 @@ def play_day(config: WSISConfig, day: WindDay, team: Team) -> EpisodeResult:
     :param team: the controllers.
     :return: records and metrics; ``decision_ms_*`` time the controllers' decisions.
     """
-    records: list[dict[str, Any]] = []
+    records: list[MinuteRecord] = []
     if team.joint is not None:
         joint = TimedController(team.joint)
         env: WSISJointEnv | WSISLowerEnv = WSISJointEnv(config, days=[day])
@@ -92,7 +91,7 @@ def play_day(config: WSISConfig, day: WindDay, team: Team) -> EpisodeResult:
         done = False
         while not done:
             obs, _, terminated, truncated, info = env.step(lower.act(obs))
-            records.append(info)
+            records.append(minute_record(info))
             done = terminated or truncated
         seconds = upper.seconds + lower.seconds
     frame = records_frame(records)

@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -80,8 +80,8 @@ class UpperAgentHook(BaseController):
     :param on_reset: called with each episode's context (before its first decision).
     """
 
-    level: ClassVar[Level] = "upper"
-    name: ClassVar[str] = "upper agent (training)"
+    level: Level = "upper"
+    name: str = "upper agent (training)"
 
     def __init__(
         self,
