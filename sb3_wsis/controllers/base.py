@@ -27,6 +27,8 @@ from sb3_wsis.system.plant import WindSeries, turbine_model
 from sb3_wsis.system.spaces import ActionScaling
 
 Level = Literal["upper", "lower", "joint"]
+#: Every level, in the order above (``role in LEVELS`` narrows a string to a :data:`Level`).
+LEVELS: tuple[Level, ...] = ("upper", "lower", "joint")
 #: An action in a level's [-1, 1] box: float32 as the environments' spaces are, or float64 where
 #: a planned value must reach the plant unrounded (the MPC and oracle batteries).
 Action = NDArray[np.float32] | NDArray[np.float64]

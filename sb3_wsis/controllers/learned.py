@@ -16,11 +16,9 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import BaseController, EpisodeContext, Level
+from sb3_wsis.controllers.base import LEVELS, BaseController, EpisodeContext, Level
 from sb3_wsis.errors import PolicyError
 from sb3_wsis.policies.centralised import LOCAL_KEY
-
-_LEVELS = ("upper", "lower", "joint")
 
 
 class Predictor(Protocol):
@@ -52,8 +50,8 @@ class PolicyController(BaseController):
 
     def __init__(self, model: Predictor, level: Level, name: str = "learned") -> None:
         super().__init__()
-        if level not in _LEVELS:
-            raise PolicyError(f"policy level: must be one of {list(_LEVELS)}, got {level!r}")
+        if level not in LEVELS:
+            raise PolicyError(f"policy level: must be one of {list(LEVELS)}, got {level!r}")
         self.model = model
         # Per instance, as runner.TimedController does: one adapter class serves every level.
         self.level = level

@@ -189,4 +189,5 @@ def write_new_run(parent: Path, stem: str, evaluation: Evaluation, argv: Sequenc
 
 def read_metrics(path: Path) -> dict[str, Any]:
     """The ``metrics.json`` of a run folder."""
-    return json.loads((Path(path) / "metrics.json").read_text())
+    metrics: dict[str, Any] = json.loads((Path(path) / "metrics.json").read_text())
+    return metrics

@@ -31,7 +31,7 @@ class SpacesEnv(gym.Env):
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
 
-    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+    def __init__(self, observation_space: gym.Space[Any], action_space: gym.Space[Any]) -> None:
         super().__init__()
         self.observation_space = observation_space
         self.action_space = action_space
@@ -98,7 +98,7 @@ class AgentSettings:
 
 def build_agent(
     settings: AgentSettings,
-    observation_space: gym.Space,
+    observation_space: gym.Space[Any],
     action_space: gym.spaces.Box,
     seed: int | None,
     noise_seed: Seed,

@@ -50,7 +50,8 @@ def log_formats(verbose: int) -> list[str]:
 
 def rng_state() -> dict[str, Any]:
     """The global generators SB3 uses (replay sampling, torch init and target noise) as JSON."""
-    np_state = np.random.get_state()  # noqa: NPY002  (SB3's replay sampling uses the legacy one)
+    np_state = np.random.get_state(legacy=True)  # noqa: NPY002  (SB3's replay sampling uses the legacy one)
+    assert isinstance(np_state, tuple)  # legacy=True, the default, is the tuple form
     return {
         "numpy": [np_state[0], np_state[1].tolist(), *np_state[2:]],
         "torch": th.get_rng_state().tolist(),

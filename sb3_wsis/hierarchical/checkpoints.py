@@ -121,9 +121,10 @@ class CheckpointStore:
             shutil.rmtree(path, ignore_errors=True)
 
 
-def read_trainer_state(checkpoint: Path) -> dict:
+def read_trainer_state(checkpoint: Path) -> dict[str, Any]:
     """The loop state a checkpoint saved."""
-    return json.loads((Path(checkpoint) / TRAINER_STATE).read_text())
+    state: dict[str, Any] = json.loads((Path(checkpoint) / TRAINER_STATE).read_text())
+    return state
 
 
 #: The only globals a checkpoint's replay buffer may name: SB3's two buffer classes and what

@@ -100,7 +100,8 @@ class ValidationEvaluator:
     def evaluate(self, team: Team, timesteps: int) -> EvaluationResult:
         """Play the days, record the result, and write ``evaluations.npz``."""
         scale = self.config.reward.scale
-        rewards, lengths, metrics = [], [], {k: [] for k in EXTRA_METRICS}
+        rewards, lengths = [], []
+        metrics: dict[str, list[float]] = {k: [] for k in EXTRA_METRICS}
         for name in self.days:
             played = play_day(self.config, self._source.get(name), team)
             m = dict(played.metrics)

@@ -75,9 +75,11 @@ def store_transition(
     ``truncated`` goes in as ``TimeLimit.truncated`` so that SB3 bootstraps through a time limit.
     """
     assert model.replay_buffer is not None
+    # The base buffer's type names the array form; a DictReplayBuffer (the centralised critic's)
+    # overrides add with the dict form, under SB3's own ignore of that override.
     model.replay_buffer.add(
-        add_batch_axis(obs),
-        add_batch_axis(next_obs),
+        add_batch_axis(obs),  # type: ignore[arg-type]
+        add_batch_axis(next_obs),  # type: ignore[arg-type]
         action,
         np.array([reward], dtype=np.float32),
         np.array([done]),
@@ -119,7 +121,8 @@ class UpdateGate:
 
     def __init__(self, model: OffPolicyAlgorithm) -> None:
         self.model = model
-        freq = model.train_freq
+        # SB3 types train_freq as the constructor's argument, an int or a pair.
+        freq: object = model.train_freq
         assert isinstance(freq, TrainFreq), "the model's train_freq is converted in _setup_model"
         self.freq = freq
         self.steps = 0

@@ -82,7 +82,10 @@ class NormalizedPredictor:
         self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
     ) -> tuple[np.ndarray, Any]:
         """The model's action on the normalised observation."""
-        return self.model.predict(self.normalize(observation), state, episode_start, deterministic)
+        action: tuple[np.ndarray, Any] = self.model.predict(
+            self.normalize(observation), state, episode_start, deterministic
+        )
+        return action
 
 
 def load_normalized(model: Any, path: Path, model_path: Path) -> NormalizedPredictor:

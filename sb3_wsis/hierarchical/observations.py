@@ -57,7 +57,7 @@ class AgentLayout:
     centralised: bool = True
 
     @property
-    def space(self) -> spaces.Space:
+    def space(self) -> spaces.Box[np.float32] | spaces.Dict:
         """The agent's observation space."""
         local = spaces.Box(-self.bound, self.bound, shape=(len(self.local_names),), dtype=np.float32)
         if not self.centralised:

@@ -67,6 +67,7 @@ from sb3_wsis.hierarchical.saved_policy.manifest import agent_entry, build_manif
 from sb3_wsis.hierarchical.saved_policy.saving import save_policy
 from sb3_wsis.hierarchical.signals import GracefulStop
 from sb3_wsis.policies.pinn_ddpg import PINNDDPG, PhysicsSpec
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import LOWER_OBS
 
 #: Column of the state of charge in the lower environment's observation.
@@ -115,13 +116,13 @@ class BilevelTrainingEnv(WSISLowerEnv):
         self,
         config: ConfigLike,
         upper: BaseController,
-        on_record: Callable[[Mapping[str, Any]], None],
+        on_record: Callable[[MinuteRecord], None],
         days: str = "train",
     ) -> None:
         self.on_record = on_record
         super().__init__(config, days=days, upper=upper)
 
-    def lower_reward(self, record: Mapping[str, Any]) -> float:
+    def lower_reward(self, record: MinuteRecord) -> float:
         self.on_record(record)
         return super().lower_reward(record)
 
@@ -233,7 +234,7 @@ class BilevelTrainer(BaseTrainer):
         # stock DDPG(seed=seed) would leave them; each noise has its own stream.
         upper_model = build_agent(
             upper, self.layout.upper.space, box, self.seed + 1, noise_seed=[self.seed, 1]
-        )  # type: ignore[arg-type]
+        )
         lower_model = build_agent(
             lower,
             self.layout.lower.space,
@@ -284,7 +285,7 @@ class BilevelTrainer(BaseTrainer):
         return state
 
     # -- the upper agent -----------------------------------------------------------------------
-    def _on_minute(self, record: Mapping[str, Any]) -> None:
+    def _on_minute(self, record: MinuteRecord) -> None:
         self._upper_reward += self.env.upper_reward(record)
 
     def _on_reset(self, context: EpisodeContext) -> None:
@@ -452,15 +453,15 @@ class BilevelTrainer(BaseTrainer):
         ):
             finish_episode(model, ret, length, seconds)
         if self._monitor is not None:
-            self._monitor.write_row(
-                {
-                    "r": round(ep_return, 6),
-                    "l": ep_len,
-                    "t": round(time.time() - self._t_start, 6),
-                    "r_upper": round(self._upper_return, 6),
-                    "day": day,
-                }
-            )
+            # SB3 types a row's values as floats; its CSV writer takes the day's name as well.
+            row: dict[str, Any] = {
+                "r": round(ep_return, 6),
+                "l": ep_len,
+                "t": round(time.time() - self._t_start, 6),
+                "r_upper": round(self._upper_return, 6),
+                "day": day,
+            }
+            self._monitor.write_row(row)
         if self.log_interval > 0 and self.episodes % self.log_interval == 0:
             self.lower.dump_logs()
             self.upper.dump_logs()
@@ -480,12 +481,13 @@ class BilevelTrainer(BaseTrainer):
     def team(self) -> Team:
         """The current actors as controllers (deterministic, decentralised)."""
         agents: dict[str, BaseController] = {}
-        for role, model in (("upper", self.upper), ("lower", self.lower)):
+        roles: tuple[tuple[Level, PINNDDPG], ...] = (("upper", self.upper), ("lower", self.lower))
+        for role, model in roles:
             spec, name = self.residuals[role].spec, f"{self.algo} {role}"
             if spec.active:
-                agents[role] = ResidualController(model, role, spec, name=name)  # type: ignore[arg-type]
+                agents[role] = ResidualController(model, role, spec, name=name)
             else:
-                agents[role] = PolicyController(model, role, name=name)  # type: ignore[arg-type]
+                agents[role] = PolicyController(model, role, name=name)
         return Team(upper=agents["upper"], lower=agents["lower"], name=self.algo)
 
     @property

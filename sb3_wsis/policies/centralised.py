@@ -69,6 +69,11 @@ class CentralisedCriticPolicy(TD3Policy):
     :param critic_keys: keys the critic (and its target) sees; default all keys.
     """
 
+    # Narrower than TD3Policy's: a Dict observation (checked below), of which the actor and the
+    # critic each read their own keys.
+    observation_space: spaces.Dict
+    features_extractor_class: type[KeysExtractor]
+
     def __init__(
         self,
         observation_space: spaces.Dict,
@@ -76,7 +81,7 @@ class CentralisedCriticPolicy(TD3Policy):
         lr_schedule: Schedule,
         net_arch: list[int] | dict[str, list[int]] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
-        features_extractor_class: type[BaseFeaturesExtractor] = KeysExtractor,
+        features_extractor_class: type[KeysExtractor] = KeysExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,

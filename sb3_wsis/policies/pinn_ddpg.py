@@ -222,6 +222,7 @@ class PINNDDPG(DDPG):
         self.actor_learning_rate = actor_learning_rate
         super().__init__(
             policy=policy,
+            # TD3 annotates env without None, which BaseAlgorithm (and SB3's own load) accepts.
             env=env,  # type: ignore[arg-type]
             learning_rate=learning_rate,
             buffer_size=buffer_size,
@@ -304,7 +305,9 @@ class PINNDDPG(DDPG):
             # Only the actor learns from this loss: its backward needs the critic's input
             # gradient, not its weight gradients (a third of a backward pass saved; the critic's
             # gradients were discarded before its next step anyway).
-            q_term = -self.critic.q1_forward(observations, actions).mean()
+            # SB3 annotates q1_forward's observation as a Tensor; the critic's features extractor
+            # reads the centralised critic's Dict observation as TD3.train passes it too.
+            q_term = -self.critic.q1_forward(observations, actions).mean()  # type: ignore[arg-type]
         loss = self.omega_u * q_term
         if self.action_l2 > 0.0:
             # A residual policy's correction costs its square: it leaves the base controller
@@ -330,10 +333,12 @@ class PINNDDPG(DDPG):
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
 
+        buffer = self.replay_buffer
+        assert buffer is not None, "_setup_model builds the replay buffer"
         actor_losses, critic_losses, physics_losses = [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
-            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            replay_data = buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
 
             with th.no_grad():

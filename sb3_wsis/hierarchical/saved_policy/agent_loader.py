@@ -60,16 +60,15 @@ def policy_from_weights(entry: Mapping[str, Any], raw: bytes, source: Path) -> T
     }
     if cls is CentralisedCriticPolicy:
         kwargs.update(actor_keys=desc["actor_keys"], critic_keys=desc["critic_keys"])
-    policy = cls(
-        space_from_dict(entry["observation_space"]),
-        space_from_dict(entry["action_space"]),  # type: ignore[arg-type]
-        ConstantSchedule(0.0),
-        **kwargs,
-    )
+    action_space = space_from_dict(entry["action_space"])
+    if not isinstance(action_space, spaces.Box):
+        raise PolicyError(f"policy '{source}': the {entry['level']} agent's action space must be a Box")
+    policy = cls(space_from_dict(entry["observation_space"]), action_space, ConstantSchedule(0.0), **kwargs)
     _, params, _ = load_from_zip_file(io.BytesIO(raw), load_data=False, device="cpu")
     if "policy" not in params:
         raise PolicyError(f"policy '{source}': no policy.pth in the {entry['level']} model")
-    policy.load_state_dict(params["policy"])
+    # SB3 types the loaded parameters as tensors; each is a module's state dict.
+    policy.load_state_dict(params["policy"])  # type: ignore[arg-type]
     policy.set_training_mode(False)
     return policy
 
@@ -104,7 +103,7 @@ def infer_kind(model: Any, source: Path) -> tuple[str, str]:
     obs = getattr(model, "observation_space", None)
     if isinstance(obs, spaces.Dict):
         obs = obs.spaces.get(LOCAL_KEY)
-    n_obs = int(np.prod(obs.shape)) if obs is not None else -1
+    n_obs = int(np.prod(obs.shape)) if obs is not None and obs.shape is not None else -1
     n_act = int(np.prod(model.action_space.shape))
     if n_obs == len(UPPER_OBS):
         return "bilevel", "upper"

@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sb3_wsis.controllers.base import BaseController, Team
+from sb3_wsis.controllers.base import LEVELS, BaseController, Level, Team
 from sb3_wsis.controllers.learned import PolicyController, expected_shapes
 from sb3_wsis.controllers.residual import ResidualController, ResidualSpec
 from sb3_wsis.envs.joint import WSISJointEnv
@@ -66,14 +66,14 @@ class LoadedPolicy:
 
     def controller(self, role: str) -> BaseController:
         """The agent of ``role`` as a controller (a residual one if it was trained as one)."""
-        if role not in self.agents:
+        # The loaders admit only the kind's roles (levels); the second test tells mypy so.
+        if role not in self.agents or role not in LEVELS:
             raise PolicyError(f"policy '{self.source}' has no {role} agent (it has {sorted(self.agents)})")
-        level = "joint" if role == "joint" else role
         name = f"{self.name} {role}"
         spec = self.residual_spec(role)
         if spec.active:
-            return ResidualController(self.agents[role], level, spec, name=name)  # type: ignore[arg-type]
-        return PolicyController(self.agents[role], level, name=name)  # type: ignore[arg-type]
+            return ResidualController(self.agents[role], role, spec, name=name)
+        return PolicyController(self.agents[role], role, name=name)
 
     def residual_spec(self, role: str) -> ResidualSpec:
         """The residual composition of ``role``'s agent (inactive without a manifest)."""
@@ -139,6 +139,10 @@ class LoadedPolicy:
         return Monitor(WSISLowerEnv(cfg, days=days, upper=upper))
 
 
+#: The levels whose action size is the farm's turbine count (plus one for the joint battery).
+_SIZED_BY_FARM: tuple[Level, ...] = ("upper", "joint")
+
+
 def check_compatible(policy: LoadedPolicy, config: WSISConfig) -> None:
     """Raise :class:`PolicyError` unless ``config``'s plant speaks the policy's language.
 
@@ -149,8 +153,8 @@ def check_compatible(policy: LoadedPolicy, config: WSISConfig) -> None:
     if trained is None:
         for role, model in policy.agents.items():
             space = getattr(model, "action_space", None)
-            if space is not None and role in ("upper", "joint"):
-                want = expected_shapes(role, config.n_turbines)[1]  # type: ignore[arg-type]
+            if space is not None and role in _SIZED_BY_FARM:
+                want = expected_shapes(role, config.n_turbines)[1]
                 if int(np.prod(space.shape)) != want:
                     raise PolicyError(
                         f"policy '{policy.source}': its {role} agent has {int(np.prod(space.shape))} "

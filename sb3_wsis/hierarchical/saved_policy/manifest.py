@@ -45,7 +45,7 @@ def versions() -> dict[str, str]:
     return package_versions(("sb3_wsis", "stable_baselines3", "torch", "gymnasium", "numpy", "python"))
 
 
-def space_to_dict(space: gym.Space) -> dict[str, Any]:
+def space_to_dict(space: gym.Space[Any]) -> dict[str, Any]:
     """A Box or Dict-of-Box space as plain JSON."""
     if isinstance(space, spaces.Dict):
         return {"type": "Dict", "spaces": {k: space_to_dict(s) for k, s in space.spaces.items()}}
@@ -60,7 +60,7 @@ def space_to_dict(space: gym.Space) -> dict[str, Any]:
     raise PolicyError(f"cannot describe space {space} in a manifest")
 
 
-def space_from_dict(data: Mapping[str, Any]) -> gym.Space:
+def space_from_dict(data: Mapping[str, Any]) -> gym.Space[Any]:
     """Inverse of :func:`space_to_dict`."""
     if data.get("type") == "Dict":
         return spaces.Dict({k: space_from_dict(v) for k, v in data["spaces"].items()})

@@ -10,7 +10,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -68,9 +68,13 @@ def save_policy(path: str | Path, models: Mapping[str, PINNDDPG], manifest: Mapp
         path.mkdir(parents=True, exist_ok=True)
         # The manifest goes last: a folder with a manifest has all its models.
         for name in sorted(members, key=lambda n: n == MANIFEST_NAME):
-            data = members[name]
-            atomic_write(path / name, lambda tmp, data=data: tmp.write_bytes(data))
+            atomic_write(path / name, _bytes_writer(members[name]))
     return path
+
+
+def _bytes_writer(data: bytes) -> Callable[[Path], object]:
+    """What :func:`~sb3_wsis.common.io.atomic_write` calls to write ``data``."""
+    return lambda tmp: tmp.write_bytes(data)
 
 
 __all__ = ["model_bytes", "save_policy"]
