@@ -51,6 +51,8 @@ def register() -> None:
     from rl_zoo3 import hyperparams_opt
 
     for name, target in ALGORITHMS.items():
+        # rl-zoo3 types its table as SB3 algorithm classes; MADDPG and PAMADDPG are not
+        # BaseAlgorithm subclasses but have the part of its interface rl-zoo3 calls.
         rl_zoo3.ALGOS.setdefault(name, _resolve(target))  # type: ignore[arg-type]
         # Off-policy DDPG-family agents: rl-zoo3's TD3 search space (it also tunes its ddpg so).
         hyperparams_opt.HYPERPARAMS_SAMPLER.setdefault(name, hyperparams_opt.sample_td3_params)
@@ -79,10 +81,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 2
     script = _resolve(SCRIPTS[args[0]])
+    assert callable(script), f"{SCRIPTS[args[0]]} is rl-zoo3's entry point"
     saved = sys.argv
     sys.argv = [f"rl_zoo3.{args[0]}", *args[1:]]
     try:
-        script()  # type: ignore[operator]
+        script()
     finally:
         sys.argv = saved
     return 0

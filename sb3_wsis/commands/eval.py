@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from collections.abc import Mapping
@@ -135,7 +136,7 @@ def run_eval(
         result = evaluate(cfg, day_list, factory, name=name, on_day=tick)
         for base in bases:
             progress.update(task, description=f"baseline {base}")
-            made = evaluate(cfg, day_list, lambda b=base: make_team(b, cfg), name=base, on_day=tick)  # type: ignore[misc]
+            made = evaluate(cfg, day_list, functools.partial(make_team, base, cfg), name=base, on_day=tick)
             result.baselines[base] = made.per_day
     if name in {n.strip() for n in baselines.split(",")}:
         result.baselines[name] = result.per_day  # asked to compare with itself: ratios of 1

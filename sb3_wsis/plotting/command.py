@@ -211,9 +211,9 @@ def _relative_figure(
     if not scored:
         raise PlotError(f"relative bars need a {METRICS_FILE}; none of the given run folders has one")
     if day is not None:
-        days = list(dict.fromkeys(d for m in scored.values() for d in m["days"]))
-        if day not in days:
-            raise PlotError(f"day {day!r} is not in the runs' metrics; the days are {', '.join(days)}")
+        known = list(dict.fromkeys(d for m in scored.values() for d in m["days"]))
+        if day not in known:
+            raise PlotError(f"day {day!r} is not in the runs' metrics; the days are {', '.join(known)}")
     days = None if day is None else [day]
     if write is None:
         relative_table(scored, baseline, days=days)  # raises on a missing baseline

@@ -13,10 +13,13 @@ import re
 import zlib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Any, ParamSpec, TypeVar
+from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 import matplotlib as mpl
 from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # matplotlib >= 3.9 names the rc keys; the annotation alone uses them
+    from matplotlib.typing import RcKeyType
 
 from sb3_wsis.common.io import atomic_write
 from sb3_wsis.errors import UserError
@@ -30,7 +33,7 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 DEFAULT_DPI = 150
 
 #: Matplotlib settings every figure is drawn with (fonts stay readable at 60 % page width).
-STYLE: dict[str, Any] = {
+STYLE: dict[RcKeyType, Any] = {
     "font.size": 10,
     "axes.titlesize": 10.5,
     "axes.labelsize": 10,
@@ -136,10 +139,9 @@ def controller_colours(names: Iterable[str]) -> dict[str, str]:
     for name in pending:
         # crc32, not hash(): Python salts str hashes per process.
         start = zlib.crc32(colour_key(name).encode()) % len(PALETTE)
-        for k in range(len(PALETTE)):
-            colour = PALETTE[(start + k) % len(PALETTE)]
-            if colour not in used:
-                break
+        order = [PALETTE[(start + k) % len(PALETTE)] for k in range(len(PALETTE))]
+        # The first free colour of the rotation; all taken, the last one.
+        colour = next((c for c in order if c not in used), order[-1])
         out[name] = colour
         used.add(colour)
     return out
@@ -201,7 +203,7 @@ def save_figure(
         for fmt in parse_formats(formats):
             # Appended, not with_suffix(): a name like "day_2016-05.12" must keep its dots.
             target = path.with_name(f"{path.name}.{fmt}")
-            atomic_write(target, lambda tmp, fmt=fmt: fig.savefig(tmp, format=fmt, dpi=dpi))
+            atomic_write(target, functools.partial(fig.savefig, format=fmt, dpi=dpi))
             written.append(target)
     return written
 

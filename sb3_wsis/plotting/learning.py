@@ -143,7 +143,7 @@ def _panels(logs: Mapping[str, list[TrainingLog]], columns: Sequence[str]) -> li
     order = ["", *AGENT_FOLDERS]
     # The top-level log first, then the agents in the bi-level order, then any other.
     agents = sorted(found, key=lambda a: (order.index(a) if a in order else len(order), a))
-    out = []
+    out: list[tuple[str, str]] = []
     for column in columns:
         having = [
             agent

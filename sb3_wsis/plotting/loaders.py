@@ -233,7 +233,8 @@ def read_progress(path: Path) -> pd.DataFrame:
         return pd.DataFrame()
     except (OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
         raise PlotError(f"{path} is not a readable CSV file: {exc}") from None
-    return frame.apply(pd.to_numeric, errors="coerce")
+    numeric: pd.DataFrame = frame.apply(pd.to_numeric, errors="coerce")  # typed: the stubs' is Any
+    return numeric
 
 
 def read_evaluations(path: Path) -> pd.DataFrame:

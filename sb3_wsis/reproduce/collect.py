@@ -58,7 +58,8 @@ def collect(settings: Settings, outcomes: Mapping[str, Outcome], root: Path) -> 
 
 def run_folder(result: Mapping[str, Any]) -> Path:
     """The evaluation run folder of a test or baseline result."""
-    return Path(result["_dir"]) / result["run"]
+    folder: Path = Path(result["_dir"]) / result["run"]
+    return folder
 
 
 __all__ = ["Collected", "collect", "run_folder"]

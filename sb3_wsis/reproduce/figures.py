@@ -69,11 +69,12 @@ def _day_figures(settings: Settings, c: Collected, out: Path) -> list[Path]:
     base = c.baselines.get("no-battery")
     tests = c.learned.get(("comparison", "pama_ddpg"), [])
     # The first seed whose test finished (seed 0 unless it failed).
-    seed = next((s for s, t in enumerate(tests) if t is not None), None)
-    if base is None or seed is None:
+    first = next(((s, t) for s, t in enumerate(tests) if t is not None), None)
+    if base is None or first is None:
         return []
+    seed, test = first
     raw = pd.read_csv(run_folder(base) / "records.csv")
-    records = pd.read_csv(run_folder(tests[seed]) / "records.csv")
+    records = pd.read_csv(run_folder(test) / "records.csv")
     # The limit the runs were played with: the window is chosen, and the ramp line drawn, by it.
     ramp_limit = load_config(settings.preset).grid.ramp_limit
     paths: list[Path] = []

@@ -78,7 +78,7 @@ def robustness_table(
     )
 
 
-def _iterations(n: int) -> str:
+def _iterations(n: float) -> str:
     """An iteration count as the seed writes it: 40000 is ``4e4``."""
     return f"{n:.0e}".replace("e+0", "e")
 

@@ -228,12 +228,12 @@ class BilevelAlgorithm:
         self._custom_logger = logger
 
     @property
-    def observation_space(self) -> gym.Space:
+    def observation_space(self) -> gym.Space[Any]:
         """The lower environment's observation space (what :meth:`predict` reads)."""
         return self.get_env().observation_space
 
     @property
-    def action_space(self) -> gym.Space:
+    def action_space(self) -> gym.Space[Any]:
         """The battery action's space."""
         return self.get_env().action_space
 
@@ -278,10 +278,14 @@ class BilevelAlgorithm:
     @staticmethod
     def _callback(callback: Any) -> BaseCallback | None:
         """SB3's forms of a callback as one (the trainer initialises it with this model)."""
-        if callback is None or isinstance(callback, BaseCallback):
+        return None if callback is None else BilevelAlgorithm._one_callback(callback)
+
+    @staticmethod
+    def _one_callback(callback: Any) -> BaseCallback:
+        if isinstance(callback, BaseCallback):
             return callback
         if isinstance(callback, Sequence) and not isinstance(callback, str):
-            return CallbackList([BilevelAlgorithm._callback(c) for c in callback])
+            return CallbackList([BilevelAlgorithm._one_callback(c) for c in callback])
         return ConvertCallback(callback)
 
     def learn(
@@ -316,7 +320,7 @@ class BilevelAlgorithm:
 
     def _make_loggers(self, tb_log_name: str) -> Any:
         def make() -> dict[str, Logger]:
-            out = {}
+            out: dict[str, Logger] = {}
             for role in ("upper", "lower"):
                 if role == "lower" and self._custom_logger is not None:
                     out[role] = self._custom_logger

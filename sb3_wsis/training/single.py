@@ -19,6 +19,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_wsis.controllers.base import Team
 from sb3_wsis.controllers.learned import PolicyController
@@ -45,6 +46,13 @@ def joint_manifest(model: PINNDDPG, config: WSISConfig, algo: str = "ddpg") -> d
     layout = {"local": list(JOINT_OBS), "global": [], "centralised": False}
     entry = agent_entry(model, "joint", layout, names, low, high, None)
     return build_manifest("joint", algo, config, {"joint": entry}, num_timesteps=int(model.num_timesteps))
+
+
+def _vec_env(model: PINNDDPG) -> DummyVecEnv:
+    """The model's environment: SB3 wraps the trainer's one Monitor in a DummyVecEnv."""
+    env = model.env
+    assert isinstance(env, DummyVecEnv)
+    return env
 
 
 class SingleAgentTrainer(BaseTrainer):
@@ -98,8 +106,9 @@ class SingleAgentTrainer(BaseTrainer):
         # load() re-seeds everything with the original seed: put the generators where they were.
         set_rng_state(state["rng"])
         model.action_space.np_random.bit_generator.state = state["action_space_rng"]
-        model.env._reset_seeds()  # type: ignore[union-attr]
-        inner = model.env.envs[0].unwrapped  # type: ignore[union-attr]
+        vec = _vec_env(model)
+        vec._reset_seeds()
+        inner = vec.envs[0].unwrapped
         inner.np_random = np.random.Generator(np.random.PCG64())
         inner.np_random.bit_generator.state = state["env_rng"]
         self.model = model
@@ -159,13 +168,13 @@ class SingleAgentTrainer(BaseTrainer):
         """Days played to their end."""
         return episode_count(self.model)
 
-    def save(self, path: Path) -> Path:
+    def save(self, path: str | Path) -> Path:
         """Save the policy: an SB3 zip with the manifest inside (``DDPG.load`` reads it)."""
         return save_policy(path, {"joint": self.model}, joint_manifest(self.model, self.config, self.algo))
 
     def extra_state(self) -> dict[str, Any]:
         """The environment's and the action space's generators beside the common state."""
-        inner = self.model.env.envs[0].unwrapped  # type: ignore[union-attr]
+        inner = _vec_env(self.model).envs[0].unwrapped
         return {
             "env_rng": inner.np_random.bit_generator.state,
             "action_space_rng": self.model.action_space.np_random.bit_generator.state,

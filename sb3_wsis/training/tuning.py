@@ -45,7 +45,7 @@ import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import optuna
@@ -321,7 +321,10 @@ def open_storage(url: str, heartbeat_interval: int | None = None) -> RDBStorage:
         raise UserError(f"--storage '{shown}': cannot open it: {detail}") from None
 
 
-def _retrying(make: Callable[[], Any], attempts: int = 3) -> Any:
+_T = TypeVar("_T")
+
+
+def _retrying(make: Callable[[], _T], attempts: int = 3) -> _T:
     """``make()``, again after a short wait when a database race made it fail.
 
     Processes that open a new storage at the same moment all create its tables; all but one
@@ -461,12 +464,12 @@ def open_study(plan: Plan, storage: RDBStorage, create: bool) -> Study:
     s = plan.settings
     sampler = make_sampler(s.sampler, s.seed, s.n_startup_trials)
     pruner = make_pruner(s.pruner, s.n_startup_trials, s.n_evaluations)
-    created = False
+    made: optuna.Study | None = None
     if create:
-        try:
-            # Not load_if_exists: the one process whose creation succeeds (the database's unique
-            # study name decides) queues the base config's trial, the others join.
-            study = _retrying(
+        # Not load_if_exists: the one process whose creation succeeds (the database's unique
+        # study name decides) queues the base config's trial, the others join.
+        with contextlib.suppress(optuna.exceptions.DuplicatedStudyError):
+            made = _retrying(
                 lambda: optuna.create_study(
                     study_name=plan.study_name,
                     storage=storage,
@@ -475,10 +478,10 @@ def open_study(plan: Plan, storage: RDBStorage, create: bool) -> Study:
                     direction="maximize",
                 )
             )
-            created = True
-        except optuna.exceptions.DuplicatedStudyError:
-            pass
-    if not created:
+    created = made is not None
+    if made is not None:
+        study = made
+    else:
         study = optuna.load_study(study_name=plan.study_name, storage=storage, sampler=sampler, pruner=pruner)
     where = f"study '{plan.study_name}' in {shown_url(plan.storage)}"
     if study.direction != optuna.study.StudyDirection.MAXIMIZE:

@@ -195,9 +195,7 @@ class StudyMonitor:
         """The study's best trials and their values, as a table (a line when none is complete)."""
         trials = self.study.get_trials(deepcopy=False)
         counts = Counter(t.state for t in trials)
-        complete = sorted(
-            (t for t in trials if t.state == TrialState.COMPLETE), key=lambda t: (-float(t.value), t.number)
-        )
+        complete = sorted((t for t in trials if t.state == TrialState.COMPLETE), key=_best_first)
         title = (
             f"study '{self.plan.study_name}': {counts[TrialState.COMPLETE]} complete, "
             f"{counts[TrialState.PRUNED]} pruned, {counts[TrialState.FAIL]} failed trials"
@@ -218,6 +216,12 @@ class StudyMonitor:
         for key in best[0].params if best else []:
             table.add_row(escape(key), *(escape(_short(t.params.get(key))) for t in best))
         return table
+
+
+def _best_first(trial: FrozenTrial) -> tuple[float, int]:
+    """Sort key of complete trials: the highest value first, then the lowest number."""
+    assert trial.value is not None  # a complete trial of a one-objective study has its value
+    return -float(trial.value), trial.number
 
 
 def _short(value: object) -> str:

@@ -177,6 +177,10 @@ class Objective:
         self.slot = slot
         self.last: int | None = None
 
+    def forget(self) -> None:
+        """No trial yet: the next ``study.optimize`` call sets :attr:`last` when its trial begins."""
+        self.last = None
+
     def __call__(self, trial: optuna.Trial) -> float:
         plan = self.plan
         self.last = trial.number
@@ -320,7 +324,7 @@ def run_worker(plan: Plan, board: SlotBoard, slot: int, budget: TrialBudget) -> 
                 if cap is not None and _counted(study) >= cap:
                     budget.give_back()
                     break
-                objective.last = None
+                objective.forget()
                 try:
                     study.optimize(objective, n_trials=1, catch=(TrialError, Surplus), gc_after_trial=True)
                 except (Interrupted, KeyboardInterrupt):
