@@ -1,6 +1,6 @@
 # Two entry points, both from a fresh clone with nothing but Python 3.11:
 #   make demo   creates .venv, installs, runs the main job
-#   make test   creates .venv, installs, runs the linter and the test suite
+#   make test   creates .venv, installs, runs the linter, the type checker and the test suite
 PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
 VENV ?= .venv
 BIN := $(VENV)/bin
@@ -23,6 +23,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check sb3_wsis tests benchmarks scripts examples
 	$(BIN)/ruff format --check sb3_wsis tests benchmarks scripts examples
+	$(BIN)/mypy sb3_wsis
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
@@ -33,4 +34,4 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix sb3_wsis tests benchmarks scripts examples
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache

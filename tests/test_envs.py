@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import typing
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -11,7 +13,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import sb3_wsis  # noqa: F401  (registers the ids)
 from sb3_wsis.envs import WSISJointEnv, WSISLowerEnv, WSISUpperEnv
 from sb3_wsis.errors import ActionError, UserError
-from sb3_wsis.system import RECORD_KEYS
+from sb3_wsis.system import RECORD_KEYS, MinuteRecord
 from sb3_wsis.system.config import preset
 from sb3_wsis.system.spaces import ActionScaling
 
@@ -65,6 +67,25 @@ def test_info_contract_and_episode_length(cls: type) -> None:
     expected = 60 if cls is WSISLowerEnv else 60 // env.f
     assert steps == expected
     assert truncated and not terminated
+
+
+def test_every_record_is_a_minute_record() -> None:
+    """The plant's record has MinuteRecord's keys, in its order, each holding its declared kind."""
+    hints = typing.get_type_hints(MinuteRecord)
+    assert tuple(hints) == RECORD_KEYS
+    env = WSISLowerEnv("realistic", days="test", config_overrides={"episode.minutes": 5})
+    env.reset(seed=0)
+    for _ in range(5):
+        info = env.step(env.action_space.sample())[4]
+        assert tuple(info) == RECORD_KEYS
+        for key, value in info.items():
+            if hints[key] is int:
+                assert isinstance(value, int) and not isinstance(value, bool), key
+            elif hints[key] is float:
+                assert isinstance(value, float), key
+            else:  # NDArray[np.float64], one value per turbine
+                assert isinstance(value, np.ndarray) and value.dtype == np.float64, key
+                assert value.shape == (env.n_turbines,), key
 
 
 def test_same_seed_same_training_episode() -> None:

@@ -2,7 +2,8 @@
 
 - :mod:`~sb3_wsis.system.config`: the validated configuration (:class:`WSISConfig`, presets, YAML);
 - :mod:`~sb3_wsis.system.plant`: the plant simulator (:class:`Plant`), one minute of the system
-  composed from :mod:`sb3_wsis.physics`, and the farm models of a config;
+  composed from :mod:`sb3_wsis.physics` (its record, :class:`MinuteRecord`), and the farm models
+  of a config;
 - :mod:`~sb3_wsis.system.engines`: the plant's farm on PyWake (``plant.engine: pywake``);
 - :mod:`~sb3_wsis.system.spaces`: observation layouts, their scales and the action scaling.
 
@@ -11,10 +12,11 @@ views over them; nothing here imports either.
 """
 
 from sb3_wsis.system.config import WSISConfig, dump_config, load_config, preset
-from sb3_wsis.system.plant import RECORD_KEYS, Plant, WindSeries
+from sb3_wsis.system.plant import RECORD_KEYS, MinuteRecord, Plant, WindSeries
 
 __all__ = [
     "RECORD_KEYS",
+    "MinuteRecord",
     "Plant",
     "WSISConfig",
     "WindSeries",
