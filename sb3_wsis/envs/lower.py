@@ -8,9 +8,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import BaseController, EpisodeContext, GreedyUpper
+from sb3_wsis.controllers.base import Action, BaseController, EpisodeContext, GreedyUpper
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.envs.base import ConfigLike, WSISEnv, step_info
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import LOWER_OBS
 
 
@@ -55,9 +56,7 @@ class WSISLowerEnv(WSISEnv):
         action = self.upper.act(self.upper_observation())
         self.plant.command_inductions(self.scaling.inductions(action))
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Action) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Simulate one minute with the battery power ``action``.
 
         :raise ActionError: ``action`` is not one finite number (nothing is simulated).
@@ -71,9 +70,9 @@ class WSISLowerEnv(WSISEnv):
             if self.plant.t % self.f == 0:
                 self._decide_upper()
             obs = self.lower_observation()
-        return obs, reward, False, truncated, record
+        return obs, reward, False, truncated, step_info(record)
 
-    def _final_observation(self, record: Mapping[str, Any]) -> NDArray[np.float32]:
+    def _final_observation(self, record: MinuteRecord) -> NDArray[np.float32]:
         # After the last minute there is no next wind: repeat the last minute's wind with the
         # new P_G(t-1) and state of charge (only bootstrapping on truncation reads it).
         r = record

@@ -8,9 +8,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.controllers.base import BaseController, EpisodeContext, IdleLower
+from sb3_wsis.controllers.base import Action, BaseController, EpisodeContext, IdleLower
 from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
+from sb3_wsis.system.plant import MinuteRecord
 from sb3_wsis.system.spaces import UPPER_OBS
 
 
@@ -49,9 +50,7 @@ class WSISUpperEnv(WSISEnv):
         self.lower.reset(context)
         return self.upper_observation()
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Action) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold the inductions ``action`` for ``f`` minutes (fewer at the episode's end).
 
         :raise ActionError: ``action`` is not one finite number per turbine (nothing is simulated).
@@ -59,7 +58,7 @@ class WSISUpperEnv(WSISEnv):
         plant = self.plant
         plant.command_inductions(self.scaling.inductions(self._checked_action(action)))
         reward = 0.0
-        records = []
+        records: list[MinuteRecord] = []
         for _ in range(self.f):
             p_b = self.scaling.battery_power(self.lower.act(self.lower_observation())[0])
             record = self._minute(p_b)
@@ -69,9 +68,9 @@ class WSISUpperEnv(WSISEnv):
                 break
         truncated = plant.done
         obs = self.upper_observation() if not truncated else self._last_upper(records[-1])
-        info = dict(records[-1])
+        info: dict[str, Any] = dict(records[-1])
         info["records"] = records
         return obs, reward, False, truncated, info
 
-    def _last_upper(self, record: Mapping[str, Any]) -> NDArray[np.float32]:
+    def _last_upper(self, record: MinuteRecord) -> NDArray[np.float32]:
         return self.scales.upper(record["wind_speed"], record["wind_direction"], record["price"])

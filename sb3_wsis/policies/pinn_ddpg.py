@@ -102,7 +102,7 @@ class PhysicsSpec:
 
 
 @contextmanager
-def frozen(parameters: Iterable[th.nn.Parameter]) -> Iterator[None]:
+def frozen(parameters: Iterable[th.Tensor]) -> Iterator[None]:
     """Inside the block, these parameters record no gradient (autograd still flows through
     their module to its inputs); outside, each is as it was."""
     params = [p for p in parameters if p.requires_grad]
@@ -126,17 +126,18 @@ class UpdateTensors:
     """
 
     policy: TD3Policy
-    critic: list[th.nn.Parameter]
-    critic_target: list[th.nn.Parameter]
-    actor: list[th.nn.Parameter]
-    actor_target: list[th.nn.Parameter]
+    critic: list[th.Tensor]
+    critic_target: list[th.Tensor]
+    actor: list[th.Tensor]
+    actor_target: list[th.Tensor]
 
     @classmethod
     def of(cls, policy: TD3Policy) -> UpdateTensors:
-        lists = [
-            list(net.parameters())
-            for net in (policy.critic, policy.critic_target, policy.actor, policy.actor_target)
-        ]
+        lists: list[list[th.Tensor]] = []
+        for net in (policy.critic, policy.critic_target, policy.actor, policy.actor_target):
+            tensors: list[th.Tensor] = []
+            tensors.extend(net.parameters())
+            lists.append(tensors)
         if len(lists[0]) != len(lists[1]) or len(lists[2]) != len(lists[3]):
             raise ValueError("polyak: parameters and targets differ in length")
         return cls(policy, *lists)
@@ -249,6 +250,7 @@ class PINNDDPG(DDPG):
         self.actor_learning_rate = actor_learning_rate
         super().__init__(
             policy=policy,
+            # TD3 annotates env without None, which BaseAlgorithm (and SB3's own load) accepts.
             env=env,  # type: ignore[arg-type]
             learning_rate=learning_rate,
             buffer_size=buffer_size,
@@ -331,7 +333,9 @@ class PINNDDPG(DDPG):
             # Only the actor learns from this loss: its backward needs the critic's input
             # gradient, not its weight gradients (a third of a backward pass saved; the critic's
             # gradients were discarded before its next step anyway).
-            q_term = -self.critic.q1_forward(observations, actions).mean()
+            # SB3 annotates q1_forward's observation as a Tensor; the critic's features extractor
+            # reads the centralised critic's Dict observation as TD3.train passes it too.
+            q_term = -self.critic.q1_forward(observations, actions).mean()  # type: ignore[arg-type]
         loss = self.omega_u * q_term
         if self.action_l2 > 0.0:
             # A residual policy's correction costs its square: it leaves the base controller
@@ -357,10 +361,12 @@ class PINNDDPG(DDPG):
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
 
+        buffer = self.replay_buffer
+        assert buffer is not None, "_setup_model builds the replay buffer"
         actor_losses, critic_losses, physics_losses = [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
-            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            replay_data = buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
 
             with th.no_grad():
@@ -409,7 +415,7 @@ class PINNDDPG(DDPG):
             cached = self._tensors = UpdateTensors.of(self.policy)
         return cached
 
-    def _polyak(self, params: list[th.nn.Parameter], targets: list[th.nn.Parameter]) -> None:
+    def _polyak(self, params: list[th.Tensor], targets: list[th.Tensor]) -> None:
         """Eq. (33), ``target <- (1 - tau) target + tau param``: SB3's ``polyak_update`` as two
         multi-tensor calls instead of two per tensor (the same operations in the same order, so
         the same numbers; ``tests/test_pinn_ddpg.py`` checks it against stock DDPG)."""
