@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml scripts/install_torch.sh
 	$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 is needed"'
 	$(PYTHON) -m venv $(VENV)
 	sh scripts/install_torch.sh $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[dev,hifi,zoo,marl,tune]"
+	$(BIN)/python -m pip install --quiet -e ".[dev,hifi,zoo,marl,tune,cluster]"
 	touch $(STAMP)
 
 install: $(STAMP)

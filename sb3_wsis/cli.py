@@ -252,7 +252,12 @@ def reproduce_command(
         typer.Option("--robustness-seeds", help="Seeds per robustness variant (default: as --seeds)."),
     ] = None,
     jobs: Annotated[
-        int | None, typer.Option("--jobs", "-j", help="Runs in parallel (default: cores).")
+        int | None,
+        typer.Option(
+            "--jobs",
+            "-j",
+            help="Runs in parallel (default: cores; with --address: every worker of the cluster).",
+        ),
     ] = None,
     report_only: Annotated[
         bool, typer.Option("--report-only", help="Report what the folder holds now; run nothing.")
@@ -270,6 +275,22 @@ def reproduce_command(
             help="Comma-separated pieces to run: comparison, completeness, robustness (default all).",
         ),
     ] = None,
+    executor: Annotated[
+        str,
+        typer.Option(
+            "--executor",
+            help="Where the pieces run: local (this machine's processes) or dask (a Dask cluster; "
+            "pip install 'sb3_wsis[cluster]'; docs/scaling.md).",
+        ),
+    ] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option(
+            "--address",
+            help="The Dask scheduler to join (tcp://host:8786 or a scheduler file); without it "
+            "--executor dask starts a local cluster of --jobs processes.",
+        ),
+    ] = None,
 ) -> None:
     """Reproduce the seed's section 4: comparison, completeness, PINN curves, robustness, figures."""
     from sb3_wsis.reproduce.command import reproduce, settings_for
@@ -277,7 +298,15 @@ def reproduce_command(
     settings = settings_for(quick, seeds, robustness_seeds, preset, parts)
     folder = out or Path("runs") / f"reproduce-{settings.name}"
     check_output_folder(folder, "--out" if out else "the default output folder (give --out)")
-    reproduce(folder, settings, workers=jobs, console=console, report_only=report_only)
+    reproduce(
+        folder,
+        settings,
+        workers=jobs,
+        console=console,
+        report_only=report_only,
+        executor=executor,
+        address=address,
+    )
 
 
 #: Most characters of an error message printed: a message that echoes a huge value stays readable.

@@ -65,6 +65,27 @@ def _lock(fd: int, blocking: bool) -> bool:
     return True
 
 
+@contextlib.contextmanager
+def held_lock(path: Path) -> Iterator[None]:
+    """Hold the exclusive ``flock`` of the file ``path`` (created) while the block runs.
+
+    A second holder, in this process or another, on this machine or (on NFS, where Linux
+    maps ``flock`` to byte-range locks) another one, waits for the first. The kernel drops the
+    lock of a killed process, so a lock is never left behind. Without ``fcntl`` (not POSIX) the
+    block runs unlocked.
+
+    :param path: the lock file; its content is never used.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        _lock(fd, blocking=True)
+        yield
+    finally:
+        os.close(fd)  # closing the descriptor releases the lock
+
+
 def remove_abandoned(folder: Path, folders_only: bool = False) -> None:
     """Remove the temporaries (``.*.tmp``) in ``folder`` whose writer is gone.
 

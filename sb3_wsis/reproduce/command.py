@@ -13,6 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from sb3_wsis.common.versions import versions
 from sb3_wsis.errors import UserError
+from sb3_wsis.reproduce.executors import EXECUTORS, make_executor
 from sb3_wsis.reproduce.jobs import Outcome, run_jobs, stored_outcomes
 from sb3_wsis.reproduce.plan import build_jobs
 from sb3_wsis.reproduce.report import write_report
@@ -26,25 +27,34 @@ def reproduce(
     console: Console | None = None,
     argv: list[str] | None = None,
     report_only: bool = False,
+    executor: str = "local",
+    address: str | None = None,
 ) -> Path:
     """Run the reproduction's jobs (finished ones are kept), then write the report.
 
-    :param out: the reproduction's folder; rerunning with the same folder resumes.
+    :param out: the reproduction's folder; rerunning with the same folder resumes. On a
+        cluster every worker must see it at the same path (a shared file system).
     :param settings: its size (:data:`QUICK`, :data:`FULL` or custom).
-    :param workers: processes at a time (default: the machine's cores).
+    :param workers: processes at a time (default: the machine's cores); with ``address``, the
+        most pieces at a time (default: every worker of the cluster).
     :param console: where progress goes.
     :param argv: the command line to record.
     :param report_only: write the report from what the folder holds now, run nothing.
+    :param executor: where the pieces run, one of
+        :data:`~sb3_wsis.reproduce.executors.EXECUTORS` (``local``: this machine's processes).
+    :param address: the Dask scheduler to join (``tcp://host:8786`` or a scheduler file);
+        without it ``dask`` starts a local cluster of ``workers`` processes.
     :return: the path of ``report.md``.
     """
     console = console or Console()
-    workers = workers if workers is not None else (os.cpu_count() or 1)
-    if workers < 1:
+    if workers is not None and workers < 1:
         raise UserError(f"--jobs: must be >= 1, got {workers}")
+    if executor not in EXECUTORS:
+        raise UserError(f"--executor: '{executor}' is not an executor; allowed: {', '.join(EXECUTORS)}")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     jobs = build_jobs(settings)
     if report_only:
+        out.mkdir(parents=True, exist_ok=True)
         outcomes = stored_outcomes(jobs, out)
         meta = {
             "command": " ".join(argv or ["wsis", *sys.argv[1:]]),
@@ -64,7 +74,11 @@ def reproduce(
         TimeElapsedColumn(),
         console=console,
     )
-    with progress:
+    pool = make_executor(executor, address, workers)  # a wrong engine or address costs nothing
+    if executor != "local":
+        console.print(f"executor: {pool.describe()}")
+    with pool, progress:
+        out.mkdir(parents=True, exist_ok=True)
         task = progress.add_task("starting", total=len(jobs))
 
         def on_event(key: str, outcome: Outcome) -> None:
@@ -84,12 +98,14 @@ def reproduce(
                     f"{sum(counts.values())}/{len(jobs)} {outcome.status} {key} ({elapsed:.1f} min)"
                 )
 
-        outcomes = run_jobs(jobs, out, workers=workers, on_event=on_event)
+        outcomes = run_jobs(jobs, out, on_event=on_event, executor=pool)
+        where = pool.describe()
     wall = time.perf_counter() - t0
     meta = {
         "command": " ".join(argv if argv is not None else ["wsis", *sys.argv[1:]]),
         "wall": f"{wall / 60:.1f} min",
-        "workers": workers,
+        "workers": workers if workers is not None else os.cpu_count(),
+        "executor": where,
         "jobs": counts,
         "environment": environment(),
     }

@@ -6,9 +6,14 @@ Every job writes into its own folder under the run's root. When it succeeds, ``r
 where it stopped. A job that raises leaves ``error.json`` (the traceback) and its ``log.txt``;
 the other jobs go on, and the jobs that depend on it are reported as skipped.
 
-Jobs run in separate processes (``spawn``, so no state or torch thread pool leaks from the
-parent), at most ``workers`` at a time; with more than one worker each process uses one torch
-thread, since the machine's cores are the workers.
+Jobs run where an :class:`~sb3_wsis.reproduce.executors.Executor` puts them: by default in
+separate processes of this machine (``spawn``, so no state or torch thread pool leaks from the
+parent), at most ``workers`` at a time, or on the workers of a Dask cluster. The graph, the
+cache and the failures are handled here, whatever the executor.
+
+Each job holds the lock ``.lock`` of its folder while it runs and first looks again for its
+result under it, so two reproductions racing on one folder (two clusters, two terminals) run
+each job once: the second waits for the first and takes its result.
 """
 
 from __future__ import annotations
@@ -17,19 +22,24 @@ import contextlib
 import hashlib
 import importlib
 import json
-import multiprocessing
 import os
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from sb3_wsis.common.io import atomic_write_json
+from sb3_wsis.common.io import atomic_write_json, held_lock
+from sb3_wsis.reproduce.executors import Executor, LocalPool
 
 Status = Literal["done", "cached", "failed", "skipped"]
+
+#: Seconds between looks at the executor's size while pieces run (a cluster may grow).
+POLL_SECONDS = 5.0
+#: The lock file in each job's folder.
+LOCK = ".lock"
 
 
 @dataclass(frozen=True)
@@ -121,12 +131,42 @@ def stored_outcomes(jobs: Iterable[Job], root: Path) -> dict[str, Outcome]:
     return out
 
 
+def _stamp(path: Path) -> tuple[int, int, int] | None:
+    """Which file ``path`` is now (inode, modification time, size), ``None`` if there is none."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return st.st_ino, st.st_mtime_ns, st.st_size
+
+
 def _execute(
-    root: str, job: Job, dep_results: dict[str, Any], threads: int | None
-) -> tuple[dict[str, Any], float]:
-    """Run one job in a worker process, its output captured in ``log.txt``."""
+    root: str,
+    job: Job,
+    dep_results: dict[str, Any],
+    threads: int | None,
+    judged: tuple[int, int, int] | None,
+) -> tuple[dict[str, Any], float, bool]:
+    """Run one job in a worker process, its output captured in ``log.txt``.
+
+    :param judged: the :func:`_stamp` of ``result.json`` when the caller found the job not done;
+        a result written since (by a racing submission) is taken instead of running again, the
+        judged one never (its dependencies were rerun, say).
+    :return: the result, the seconds it took and whether it was taken from a racing submission.
+    """
     out = Path(root) / job.key
-    out.mkdir(parents=True, exist_ok=True)
+    with held_lock(out / LOCK):
+        written = _stamp(out / "result.json")
+        if written is not None and written != judged:
+            found = cached_result(Path(root), job, dep_results)
+            if found is not None:
+                return found, 0.0, True
+        return (*_run_one(out, job, dep_results, threads), False)
+
+
+def _run_one(
+    out: Path, job: Job, dep_results: dict[str, Any], threads: int | None
+) -> tuple[dict[str, Any], float]:
     (out / "error.json").unlink(missing_ok=True)
     t0 = time.perf_counter()
     with (
@@ -162,13 +202,15 @@ def run_jobs(
     root: Path,
     workers: int = 1,
     on_event: Callable[[str, Outcome], None] | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Outcome]:
     """Run jobs in dependency order, in parallel where independent, skipping finished ones.
 
     :param jobs: the jobs (keys unique; dependencies among them).
-    :param root: the run's root folder.
-    :param workers: processes at a time.
+    :param root: the run's root folder (every worker must see it at the same path).
+    :param workers: processes at a time of the local pool used without ``executor``.
     :param on_event: called with ``(key, outcome)`` as each job ends (progress reporting).
+    :param executor: where the jobs run (left open); default a :class:`LocalPool` of ``workers``.
     :return: key to outcome, for every job.
     """
     pending = {j.key: j for j in jobs}
@@ -176,7 +218,8 @@ def run_jobs(
         missing = [d for d in job.deps if d not in pending]
         if missing:
             raise ValueError(f"job {job.key!r} depends on unknown jobs {missing}")
-    root = Path(root)
+    # Absolute: a cluster's worker does not share the caller's working folder.
+    root = Path(root).resolve()
     outcomes: dict[str, Outcome] = {}
 
     def finish(key: str, outcome: Outcome) -> None:
@@ -197,37 +240,56 @@ def run_jobs(
                 finish(key, Outcome("cached", result))
                 changed = True
 
-    threads = 1 if workers > 1 else None
-    context = multiprocessing.get_context("spawn")
-    running: dict[Future[tuple[dict[str, Any], float]], str] = {}
-    with ProcessPoolExecutor(max_workers=max(workers, 1), mp_context=context) as pool:
-        while pending or running:
-            for key, job in list(pending.items()):
-                if key in running.values():
-                    continue
-                states = [outcomes.get(d) for d in job.deps]
-                if any(s is not None and s.status in ("failed", "skipped") for s in states):
-                    failed = [
-                        d
-                        for d, s in zip(job.deps, states, strict=True)
-                        if s and s.status in ("failed", "skipped")
-                    ]
-                    finish(key, Outcome("skipped", error=f"dependency failed: {', '.join(failed)}"))
-                    continue
-                if all(s is not None for s in states) and len(running) < max(workers, 1):
-                    deps = {d: {**(outcomes[d].result or {}), "_dir": str(root / d)} for d in job.deps}
-                    running[pool.submit(_execute, str(root), job, deps, threads)] = key
-            if not running:
-                if pending:  # only unreachable jobs are left (a cycle)
-                    for key in list(pending):
-                        finish(key, Outcome("skipped", error="dependency cycle"))
-                break
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in done:
-                key = running.pop(future)
-                try:
-                    result, seconds = future.result()
-                    finish(key, Outcome("done", result, seconds=seconds))
-                except BaseException as exc:
-                    finish(key, Outcome("failed", error=f"{type(exc).__name__}: {exc}"))
+    if not pending:
+        return outcomes
+    # What the folder held when these jobs were judged not done; anything newer is a racer's.
+    judged = {key: _stamp(root / key / "result.json") for key in pending}
+    with contextlib.ExitStack() as stack:
+        if executor is None:
+            executor = stack.enter_context(LocalPool(workers))
+        _schedule(pending, outcomes, finish, root, executor, judged)
     return outcomes
+
+
+def _schedule(
+    pending: dict[str, Job],
+    outcomes: dict[str, Outcome],
+    finish: Callable[[str, Outcome], None],
+    root: Path,
+    executor: Executor,
+    judged: Mapping[str, tuple[int, int, int] | None],
+) -> None:
+    """Submit every pending job whose dependencies are done, as the executor has room, until
+    none is left."""
+    running: dict[Future[tuple[dict[str, Any], float, bool]], str] = {}
+    while pending or running:
+        room = executor.slots()
+        for key, job in list(pending.items()):
+            if key in running.values():
+                continue
+            states = [outcomes.get(d) for d in job.deps]
+            if any(s is not None and s.status in ("failed", "skipped") for s in states):
+                failed = [
+                    d
+                    for d, s in zip(job.deps, states, strict=True)
+                    if s and s.status in ("failed", "skipped")
+                ]
+                finish(key, Outcome("skipped", error=f"dependency failed: {', '.join(failed)}"))
+                continue
+            if all(s is not None for s in states) and len(running) < room:
+                deps = {d: {**(outcomes[d].result or {}), "_dir": str(root / d)} for d in job.deps}
+                args = (str(root), job, deps, executor.threads, judged[key])
+                running[executor.submit(key, _execute, *args)] = key
+        if not running:
+            if pending:  # only unreachable jobs are left (a cycle)
+                for key in list(pending):
+                    finish(key, Outcome("skipped", error="dependency cycle"))
+            break
+        done, _ = wait(running, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+        for future in done:
+            key = running.pop(future)
+            try:
+                result, seconds, reused = future.result()
+                finish(key, Outcome("cached", result) if reused else Outcome("done", result, seconds=seconds))
+            except BaseException as exc:
+                finish(key, Outcome("failed", error=f"{type(exc).__name__}: {exc}"))
