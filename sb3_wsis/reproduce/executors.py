@@ -117,9 +117,10 @@ class LocalPool(Executor):
 class DaskExecutor(Executor):
     """The workers of a ``dask.distributed`` cluster.
 
-    A worker killed during a piece is replaced by the scheduler, which reruns the piece on
-    another worker (up to ``distributed.scheduler.allowed-failures`` deaths, 3 by default);
-    a piece that raises is not rerun by Dask (it is a failure for the report).
+    A worker killed during a piece is replaced by its nanny, and the scheduler reruns the piece
+    on another worker (``distributed.scheduler.allowed-failures`` times, 3 by default, then the
+    piece fails with ``KilledWorker``); a piece that raises is not rerun by Dask (it is a
+    failure for the report).
 
     :param address: a scheduler (``tcp://host:8786``) or the JSON file ``dask scheduler
         --scheduler-file`` writes; ``None`` starts a local cluster of ``workers`` processes.
