@@ -60,6 +60,12 @@ def count(out_dir, name, root, pause=0.0, deps=None):
     return {"value": len(name) + sum(d["value"] for d in (deps or {}).values())}
 
 
+def die(out_dir):
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
 def steps(out_dir, root, total, every, pause, deps=None):
     # A training in miniature: it checkpoints every `every` steps and resumes from its checkpoint.
     checkpoint = Path(out_dir) / "checkpoint.json"
@@ -239,6 +245,22 @@ def test_a_worker_killed_during_a_piece_costs_that_piece_its_steps_since_the_che
         again = run_jobs(jobs, root, executor=executor)
     assert {o.status for o in again.values()} == {"cached"}
     assert len((root / "attempts.txt").read_text().splitlines()) == 2
+
+
+def test_the_local_pool_goes_on_after_one_of_its_processes_is_killed(job_module: str, tmp_path: Path) -> None:
+    # Without a scheduler to rerun it, the killed piece fails (the next run retries it); the
+    # pool that lost a process is replaced instead of ending the reproduction with a traceback.
+    root = tmp_path / "run"
+    root.mkdir()
+    jobs = [
+        Job("dies", f"{job_module}:die"),
+        Job("after", f"{job_module}:count", {"name": "after", "root": str(root)}, deps=("dies",)),
+        Job("later", f"{job_module}:count", {"name": "later", "root": str(root), "pause": 1.0}),
+    ]
+    out = run_jobs(jobs, root, workers=1)
+    assert out["dies"].status == "failed" and "BrokenProcessPool" in out["dies"].error
+    assert out["after"].status == "skipped" and out["later"].status == "done"
+    assert runs(root, "later") == 1
 
 
 def test_two_submissions_racing_on_one_folder_run_each_piece_once(

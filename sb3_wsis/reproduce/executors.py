@@ -26,6 +26,7 @@ import uuid
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -93,11 +94,21 @@ class LocalPool(Executor):
         self._saved_environ = {name: os.environ.get(name) for name in THREAD_VARIABLES}
         if self.threads is not None:
             os.environ.update(dict.fromkeys(THREAD_VARIABLES, str(self.threads)))
-        context = multiprocessing.get_context("spawn")
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
 
     def submit(self, name: str, fn: Callable[..., Any], /, *args: Any) -> Future[Any]:
-        return self._pool.submit(fn, *args)
+        try:
+            return self._pool.submit(fn, *args)
+        except BrokenProcessPool:
+            # A process was killed (out of memory, kill -9): the pool failed the pieces it was
+            # running and takes no more. A new one runs the rest; the failed ones are rerun by
+            # the next reproduction (a cluster's scheduler would rerun them at once).
+            self._pool.shutdown(wait=False)
+            self._pool = self._new_pool()
+            return self._pool.submit(fn, *args)
 
     def slots(self) -> int:
         return self.workers
