@@ -84,8 +84,9 @@ def demo(
     columns: ColumnsOption = None,
 ) -> None:
     """Run the plant on the four test days with no battery and print energy, profit, FS and VO."""
+    from sb3_wsis.controllers.base import Team
     from sb3_wsis.envs.days import DaySource
-    from sb3_wsis.evaluation.runner import Team, play_day
+    from sb3_wsis.evaluation.runner import play_day
 
     cfg = load_config(config, _columns(columns))
     source = DaySource(cfg, days)

@@ -7,6 +7,7 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -56,7 +57,7 @@ def reproduce(
     if report_only:
         out.mkdir(parents=True, exist_ok=True)
         outcomes = stored_outcomes(jobs, out)
-        meta = {
+        meta: dict[str, Any] = {
             "command": " ".join(argv or ["wsis", *sys.argv[1:]]),
             "wall": "n/a (report only)",
             "environment": environment(),

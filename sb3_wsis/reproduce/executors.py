@@ -196,7 +196,7 @@ class DaskExecutor(Executor):
     def slots(self) -> int:
         # Asked as pieces end, so workers that joined since are used; with none at all one
         # piece waits at the scheduler for the first worker.
-        threads = sum(self._client.nthreads().values())
+        threads = int(sum(self._client.nthreads().values()))
         return max(min(threads, self._limit) if self._limit else threads, 1)
 
     def describe(self) -> str:

@@ -109,7 +109,8 @@ def cached_result(
         expected.pop("deps")
     if found != expected:
         return None
-    return stored.get("result")
+    result: dict[str, Any] | None = stored.get("result")
+    return result
 
 
 def stored_outcomes(jobs: Iterable[Job], root: Path) -> dict[str, Outcome]:
