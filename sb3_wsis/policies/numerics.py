@@ -8,8 +8,9 @@ Adam step over 243,000 parameters (the seed's 400-300-400 critic) takes 0.30 ms 
 and 6.2 ms when its state is subnormal, and stock SB3 DDPG on the lower environment holds 20-30 %
 of its Adam state subnormal after 1,000 steps (``docs/benchmarks.md``). Flushing subnormals to
 zero (the FTZ/DAZ flags, :func:`torch.set_flush_denormal`) gives them the speed of zeros. It
-changes only numbers below 1.2e-38, which Adam's update turns into steps below 1e-30: the same
-algorithm, not the same bits once a state goes subnormal.
+changes only numbers below 1.2e-38, which Adam's update turns into steps below 1e-30, under
+half the last bit of any weight above about 1e-23: the weights round to what they would have
+been (7 trainings of 40,000 minutes gave the same results with and without, docs/benchmarks.md).
 """
 
 from __future__ import annotations

@@ -188,8 +188,9 @@ class PINNDDPG(DDPG):
         residual policy, a penalty on leaving the base controller.
     :param flush_denormals: run the updates with subnormal numbers flushed to zero
         (:mod:`sb3_wsis.policies.numerics`: the same algorithm, up to 20 times faster Adam steps
-        once dead units' Adam state decays below 1e-38); ``False`` keeps IEEE subnormals, which
-        is what makes ``omega_f = 0`` SB3's DDPG bit for bit over any length of training.
+        once dead units' Adam state decays below 1e-38; the steps such a state gives are below
+        the last bit of any weight above about 1e-23, so the weights do not move); ``False``
+        keeps IEEE subnormals, which guarantees that ``omega_f = 0`` is SB3's DDPG bit for bit.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
