@@ -28,7 +28,7 @@ from collections.abc import Sequence
 
 #: The project's algorithms under rl-zoo3's names.
 ALGORITHMS = {
-    "pinn_ddpg": "sb3_wsis.policies.pinn_ddpg:PINNDDPG",
+    "pinn_ddpg": "sb3_wsis.training.algorithm:ZooPINNDDPG",
     "ma_ddpg": "sb3_wsis.training.algorithm:MADDPG",
     "pama_ddpg": "sb3_wsis.training.algorithm:PAMADDPG",
     "pama_ddpg_plus": "sb3_wsis.training.algorithm:PAMADDPGPlus",

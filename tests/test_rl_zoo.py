@@ -75,6 +75,26 @@ def test_rl_zoo3_trains_pama_ddpg_and_wsis_eval_plays_it(tmp_path: Path) -> None
     assert "Episode Length 120" in shown.stdout
 
 
+def test_rl_zoo3_reads_the_single_agent_zoo_config_as_pinn_ddpg(tmp_path: Path) -> None:
+    """`--algo pinn_ddpg -conf zoo_configs/ddpg_quick.yml`: the project's own entry (its `algo`,
+    run keys, string activation and separate actor learning rate) builds the model `wsis train`
+    builds, and a bi-level entry is refused by name."""
+    from sb3_wsis.policies import PINNDDPG
+
+    logs = tmp_path / "logs"
+    single = ["--algo", "pinn_ddpg", "--env", "sb3_wsis/WSIS-v0", "--gym-packages", "sb3_wsis"]
+    conf = REPO / "zoo_configs" / "ddpg_quick.yml"
+    done = zoo("train", *single, "-conf", str(conf), "-n", "60", "-f", str(logs), "--seed", "0", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (run,) = (logs / "pinn_ddpg").iterdir()
+    model = PINNDDPG.load(run / "sb3_wsis-WSIS-v0.zip")
+    assert model.num_timesteps == 60 and model.batch_size == 32
+    assert model.actor_learning_rate == pytest.approx(1e-4) and model.learning_rate == pytest.approx(0.01)
+    assert type(model.actor.mu[1]).__name__ == "ReLU"
+    refused = zoo("train", *single, "-conf", str(QUICK), "-n", "60", "-f", str(logs), cwd=tmp_path)
+    assert refused.returncode != 0 and "algo: pinn_ddpg takes the project's single-agent" in refused.stderr
+
+
 def test_rl_zoo3_optimises_pama_ddpg_into_a_study(tmp_path: Path) -> None:
     storage = f"sqlite:///{tmp_path / 'study.db'}"
     done = zoo(

@@ -53,9 +53,11 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 from sb3_wsis.common.activations import ACTIVATIONS
 from sb3_wsis.errors import ConfigError, PolicyError
 from sb3_wsis.hierarchical.agents import AgentSettings
+from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.saved_policy.loaded_policy import LoadedPolicy, check_compatible
 from sb3_wsis.hierarchical.saved_policy.loading import load as load_saved
 from sb3_wsis.hierarchical.trainer import BilevelTrainer
+from sb3_wsis.policies.pinn_ddpg import PINNDDPG
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.training.zoo import load_experiment
 
@@ -458,4 +460,38 @@ class MADDPG(BilevelAlgorithm):
     loads: ClassVar[tuple[str, ...]] = ("ma_ddpg",)
 
 
-__all__ = ["MADDPG", "PAMADDPG", "BilevelAlgorithm", "PAMADDPGPlus", "env_config"]
+class ZooPINNDDPG(PINNDDPG):
+    """:class:`~sb3_wsis.policies.PINNDDPG` built from one of the project's single-agent zoo
+    entries, as rl-zoo3 builds an algorithm (``--algo pinn_ddpg -conf zoo_configs/ddpg.yml``).
+
+    rl-zoo3 passes every key of the entry it does not use itself to the algorithm's constructor;
+    the project's entries also carry ``algo`` and the run keys of ``wsis train`` (evaluation and
+    checkpoint intervals, ``torch_threads``), which rl-zoo3 sets with its own flags
+    (``--eval-freq``, ``--save-freq``). This class checks the entry with the project's parser
+    (the same messages as ``wsis train``) and builds the model from it; the run keys are left
+    to rl-zoo3's flags. The saved model is a PINNDDPG (``PINNDDPG.load`` and ``DDPG.load`` read it).
+    """
+
+    def __init__(self, policy: Any, env: Any, **hyperparams: Any) -> None:
+        if not hyperparams.get("_init_setup_model", True):
+            # SB3's load(): the saved attributes follow, nothing to parse.
+            super().__init__(policy, env, **hyperparams)
+            return
+        passed = ("seed", "verbose", "tensorboard_log")
+        model_args = {k: hyperparams.pop(k) for k in passed if k in hyperparams}
+        entry = _yaml_form(_noise_keys(dict(hyperparams)))
+        algo = entry.pop("algo", "ddpg")
+        if algo != "ddpg":
+            raise ConfigError(
+                f"algo: pinn_ddpg takes the project's single-agent entries (algo: ddpg), got {algo!r}"
+            )
+        entry.pop("env_kwargs", None)  # rl-zoo3 made the environment with them
+        exp = load_experiment(None, "ddpg", (), entry={"algo": "ddpg", "policy": policy, **entry})
+        settings = exp.agents["joint"]
+        seed = model_args.get("seed")
+        size = int(np.prod(env.action_space.shape)) if env is not None else 1
+        noise = make_noise(settings.noise_type, settings.noise_std, size, [0 if seed is None else seed, 0])
+        super().__init__(settings.policy, env, action_noise=noise, **model_args, **settings.model_kwargs)
+
+
+__all__ = ["MADDPG", "PAMADDPG", "BilevelAlgorithm", "PAMADDPGPlus", "ZooPINNDDPG", "env_config"]
