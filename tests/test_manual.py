@@ -78,3 +78,16 @@ def test_driving_by_hand_is_learn(cls: type, train_freq: int | tuple[int, str]) 
     assert episode_count(model) == episode_count(reference) == steps // 50
     for mine, theirs in zip(weights(model), weights(reference), strict=True):
         np.testing.assert_array_equal(mine, theirs)
+
+
+def test_noise_sigma_reads_sb3_noise_and_refuses_others() -> None:
+    from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise, VectorizedActionNoise
+
+    from sb3_wsis.hierarchical.manual import noise_sigma
+
+    normal = NormalActionNoise(np.zeros(2), np.array([0.1, 0.2]))
+    assert noise_sigma(normal).tolist() == [0.1, 0.2]
+    ou = OrnsteinUhlenbeckActionNoise(np.zeros(1), np.full(1, 0.3))
+    assert noise_sigma(ou).tolist() == [0.3]
+    with pytest.raises(TypeError, match="Ornstein-Uhlenbeck"):
+        noise_sigma(VectorizedActionNoise(normal, 2))

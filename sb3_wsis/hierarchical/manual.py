@@ -15,6 +15,7 @@ here                           what it does in SB3's ``learn``
 :func:`finish_step`            ``_update_current_progress_remaining`` and ``_on_step`` per step
 :func:`finish_episode`         ``_episode_num``, the episode-info buffer, the noise's reset
 :class:`UpdateGate`            ``learning_starts`` / ``train_freq`` / ``gradient_steps`` gating
+:func:`noise_sigma`            an action noise's standard deviation (SB3 keeps it in ``_sigma``)
 =============================  ====================================================================
 
 ``tests/test_manual.py`` drives a stock SB3 ``DDPG`` through these functions and checks that its
@@ -30,6 +31,7 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
@@ -104,6 +106,17 @@ def finish_episode(model: OffPolicyAlgorithm, episode_return: float, length: int
         model.action_noise.reset()
 
 
+def noise_sigma(noise: ActionNoise) -> np.ndarray:
+    """The standard deviation of SB3's normal or Ornstein-Uhlenbeck action noise, flat, in
+    float64 (rl-zoo3 builds such an object from a config's ``noise_type``/``noise_std``).
+
+    :raise TypeError: another kind of noise.
+    """
+    if not isinstance(noise, NormalActionNoise | OrnsteinUhlenbeckActionNoise):
+        raise TypeError(f"not a normal or Ornstein-Uhlenbeck action noise: {noise!r}")
+    return np.asarray(noise._sigma, dtype=np.float64).ravel()
+
+
 def episode_count(model: OffPolicyAlgorithm) -> int:
     """Episodes the model has finished."""
     return int(model._episode_num)
@@ -157,6 +170,7 @@ __all__ = [
     "episode_count",
     "finish_episode",
     "finish_step",
+    "noise_sigma",
     "sample_action",
     "start_session",
     "store_transition",

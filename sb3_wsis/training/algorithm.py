@@ -53,6 +53,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 from sb3_wsis.common.activations import ACTIVATIONS
 from sb3_wsis.errors import ConfigError, PolicyError
 from sb3_wsis.hierarchical.agents import AgentSettings
+from sb3_wsis.hierarchical.manual import noise_sigma
 from sb3_wsis.hierarchical.noise import make_noise
 from sb3_wsis.hierarchical.saved_policy.loaded_policy import LoadedPolicy, check_compatible
 from sb3_wsis.hierarchical.saved_policy.loading import load as load_saved
@@ -98,14 +99,14 @@ def _noise_keys(hyperparams: dict[str, Any]) -> dict[str, Any]:
     if noise is None:
         return hyperparams
     if isinstance(noise, NormalActionNoise):
-        kind, sigma = "normal", noise._sigma
+        kind = "normal"
     elif isinstance(noise, OrnsteinUhlenbeckActionNoise):
-        kind, sigma = "ornstein-uhlenbeck", noise._sigma
+        kind = "ornstein-uhlenbeck"
     else:
         raise ConfigError(
             f"action_noise: the bi-level methods take normal or ornstein-uhlenbeck noise, got {noise!r}"
         )
-    sigma = np.asarray(sigma, dtype=np.float64).ravel()
+    sigma = noise_sigma(noise)
     if sigma.size == 0 or not np.allclose(sigma, sigma[0]):
         raise ConfigError(f"action_noise: one standard deviation for every action, got {sigma.tolist()}")
     return {**hyperparams, "noise_type": kind, "noise_std": float(sigma[0])}
