@@ -20,18 +20,9 @@ from sb3_wsis.reproduce.seed_claims import (
     SEED_TABLE2,
     SEED_TABLE3,
 )
-from sb3_wsis.reproduce.settings import BETA1_VALUES, ETA_VALUES, Settings
+from sb3_wsis.reproduce.settings import Settings
 from sb3_wsis.reproduce.stats import Estimate
-from sb3_wsis.reproduce.tables import (
-    BREAKDOWN,
-    METRICS,
-    ROBUSTNESS_DEFAULTS,
-    breakdown_rows,
-    comparison_rows,
-    completeness_rows,
-    pinn_rows,
-    robustness_rows,
-)
+from sb3_wsis.reproduce.tables import BREAKDOWN, METRICS, Tables
 
 #: Column headings of the three metrics.
 LABELS = {"total_profit": "profit ($/day)", "FS": "FS (MW/day)", "VO": "VO (min/day)"}
@@ -60,10 +51,10 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def robustness_table(
-    c: Collected, param: str, values: Sequence[float], seed_table: Mapping[float, tuple[float, ...]]
+    rows: Sequence[Mapping[str, Any]], param: str, seed_table: Mapping[float, tuple[float, ...]]
 ) -> str:
-    """Table 2 or 3 with the seed's numbers beside ours."""
-    rows = robustness_rows(c, param, values, ROBUSTNESS_DEFAULTS[param])
+    """Table 2 or 3 (``rows`` of :func:`~sb3_wsis.reproduce.tables.robustness_rows`) with the
+    seed's numbers beside ours."""
     return _table(
         [param, "seeds", *[LABELS[k] for k in METRICS], "seed (profit, FS, VO)"],
         [
@@ -84,10 +75,15 @@ def _iterations(n: float) -> str:
 
 
 def markdown(
-    settings: Settings, c: Collected, figure_paths: Sequence[Path], out: Path, meta: Mapping[str, Any]
+    settings: Settings,
+    c: Collected,
+    tables: Tables,
+    figure_paths: Sequence[Path],
+    out: Path,
+    meta: Mapping[str, Any],
 ) -> str:
-    """The report's text."""
-    comp = comparison_rows(c)
+    """The report's text, from the collected results and their tables."""
+    comp = tables.comparison
     claim = SEED_COMPARISON["pama_ddpg"]
     pama, ma = SEED_CONVERGENCE["pama_ddpg"], SEED_CONVERGENCE["ma_ddpg"]
 
@@ -142,7 +138,7 @@ def markdown(
             ["method", "seeds", *BREAKDOWN.values()],
             [
                 [r["method"], str(r["seeds"]), *[fmt(r[k], ".4g") for k in BREAKDOWN]]
-                for r in breakdown_rows(c)
+                for r in tables.breakdown
             ],
         ),
         "",
@@ -160,7 +156,7 @@ def markdown(
                     *[fmt(r[k]) for k in METRICS],
                     ", ".join(f"{v:g}" for v in SEED_COMPLETENESS[r["variant"]].values()),
                 ]
-                for r in completeness_rows(c)
+                for r in tables.completeness
             ],
         ),
         "",
@@ -190,7 +186,7 @@ def markdown(
                     fmt(r.get("FS")),
                     fmt(r.get("final_reward")),
                 ]
-                for r in pinn_rows(c)
+                for r in tables.pinn
             ],
         ),
         "",
@@ -201,9 +197,9 @@ def markdown(
         "## 4. Robustness (section 4.6, Tables 2 and 3)",
         "",
         *not_run("robustness"),
-        robustness_table(c, "beta1", BETA1_VALUES, SEED_TABLE2),
+        robustness_table(tables.robustness_beta1, "beta1", SEED_TABLE2),
         "",
-        robustness_table(c, "eta", ETA_VALUES, SEED_TABLE3),
+        robustness_table(tables.robustness_eta, "eta", SEED_TABLE3),
         "",
         "## Figures",
         "",

@@ -24,6 +24,7 @@ from sb3_wsis.reproduce.settings import BETA1_VALUES, ETA_VALUES, Settings
 from sb3_wsis.reproduce.stats import Estimate
 from sb3_wsis.reproduce.tables import (
     ROBUSTNESS_DEFAULTS,
+    Tables,
     breakdown_rows,
     comparison_rows,
     completeness_rows,
@@ -48,22 +49,31 @@ def write_report(
     """Write ``report.md``, ``results.json`` and the figures; return the report's path."""
     c = collect(settings, outcomes, out)
     paths = figures(settings, c, out / "figures")
+    # Each table once (its intervals are bootstraps): results.json and report.md print the same rows.
+    tables = Tables(
+        comparison=comparison_rows(c),
+        breakdown=breakdown_rows(c),
+        completeness=completeness_rows(c),
+        pinn=pinn_rows(c),
+        robustness_beta1=robustness_rows(c, "beta1", BETA1_VALUES, ROBUSTNESS_DEFAULTS["beta1"]),
+        robustness_eta=robustness_rows(c, "eta", ETA_VALUES, ROBUSTNESS_DEFAULTS["eta"]),
+    )
     results = {
         "settings": settings.__dict__,
         "meta": dict(meta),
-        "comparison": comparison_rows(c),
-        "breakdown": breakdown_rows(c),
-        "completeness": completeness_rows(c),
-        "pinn": pinn_rows(c),
+        "comparison": tables.comparison,
+        "breakdown": tables.breakdown,
+        "completeness": tables.completeness,
+        "pinn": tables.pinn,
         "curves": c.curves,
-        "robustness_beta1": robustness_rows(c, "beta1", BETA1_VALUES, ROBUSTNESS_DEFAULTS["beta1"]),
-        "robustness_eta": robustness_rows(c, "eta", ETA_VALUES, ROBUSTNESS_DEFAULTS["eta"]),
+        "robustness_beta1": tables.robustness_beta1,
+        "robustness_eta": tables.robustness_eta,
         "failures": c.failures,
         "figures": [str(p) for p in paths],
     }
     atomic_write_json(out / "results.json", json.loads(json.dumps(_plain(results), default=str)))
     report = out / "report.md"
-    atomic_write_text(report, markdown(settings, c, paths, out, meta))
+    atomic_write_text(report, markdown(settings, c, tables, paths, out, meta))
     return report
 
 

@@ -9,6 +9,7 @@ per seed, then summarised over seeds. Each ``*_rows`` function gives one table's
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -180,10 +181,27 @@ def pinn_rows(c: Collected) -> list[dict[str, Any]]:
     return rows
 
 
+Rows = list[dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Tables:
+    """Every table of a report, computed once (the intervals are bootstraps) for both
+    ``results.json`` and ``report.md``."""
+
+    comparison: Rows
+    breakdown: Rows
+    completeness: Rows
+    pinn: Rows
+    robustness_beta1: Rows
+    robustness_eta: Rows
+
+
 __all__ = [
     "BREAKDOWN",
     "METRICS",
     "ROBUSTNESS_DEFAULTS",
+    "Tables",
     "breakdown_rows",
     "comparison_rows",
     "completeness_rows",
