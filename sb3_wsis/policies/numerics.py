@@ -20,17 +20,19 @@ from contextlib import contextmanager
 
 import torch as th
 
-# The smallest normal float32 is 2**-126; half of it is subnormal, and zero under DAZ.
-_SUBNORMAL = 2.0**-127
+# The smallest subnormal float32, made from its bits: a conversion from a Python float would
+# itself be flushed to zero if the flag were on when this module is imported.
+_SUBNORMAL = th.tensor([1], dtype=th.int32).view(th.float32)
 
 
 def flushing_denormals() -> bool:
     """Whether this thread flushes subnormal float32 numbers to zero now.
 
     torch has no getter for the flag, so this probes it: a product with a subnormal operand is
-    zero exactly when the inputs are treated as zero (DAZ).
+    zero exactly when the inputs are treated as zero (DAZ). It runs at every update, so the
+    operand is made once.
     """
-    return bool((th.tensor([_SUBNORMAL], dtype=th.float32) * 1.0).item() == 0.0)
+    return bool((_SUBNORMAL * 1.0).item() == 0.0)
 
 
 @contextmanager
