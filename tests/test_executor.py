@@ -16,7 +16,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,23 +27,13 @@ from sb3_wsis.errors import UserError
 from sb3_wsis.reproduce.command import reproduce
 from sb3_wsis.reproduce.executors import DaskExecutor, LocalPool
 from sb3_wsis.reproduce.jobs import Job, run_jobs
-from sb3_wsis.reproduce.settings import Settings
+from tests.test_reproduce import SMOKE
 
 distributed = pytest.importorskip("distributed")
 
-#: The smallest reproduction with every kind of piece: baselines, trainings, tests, curves.
-TINY = Settings(
-    name="tiny",
-    seeds=1,
-    robustness_seeds=1,
-    minutes=240,
-    config_suffix="_quick",
-    curve_points=2,
-    test_days="low",
-    test_minutes=60,
-    extra_params=("eval_freq:0",),
-    parts=("comparison",),
-)
+#: The smallest reproduction with every kind of piece (baselines, trainings, tests, curves):
+#: test_reproduce's smoke settings on one test day, the comparison part only.
+TINY = replace(SMOKE, name="tiny", test_days="low", parts=("comparison",))
 
 JOB_MODULE = """
 import json
