@@ -280,8 +280,9 @@ def reproduce_command(
         str,
         typer.Option(
             "--executor",
+            # Help is rich markup, which would take "[cluster]" for a style tag.
             help="Where the pieces run: local (this machine's processes) or dask (a Dask cluster; "
-            "pip install 'sb3_wsis[cluster]'; docs/scaling.md).",
+            + escape("pip install 'sb3_wsis[cluster]'; docs/scaling.md)."),
         ),
     ] = "local",
     address: Annotated[
