@@ -374,3 +374,26 @@ def test_a_users_record_is_split_and_trained_on_through_the_command_line(tmp_pat
     config.write_text(f"preset: realistic\ndata: {{record: '{short}'}}\n")
     assert main(["demo", "--days", "test", "-c", str(config)]) == 2
     assert "has 5 valid days; splitting it needs at least 10" in " ".join(capsys.readouterr().err.split())
+
+
+def test_wsis_train_takes_a_record_and_its_column_map_as_flags(tmp_path, capsys):
+    from sb3_wsis.cli import main
+
+    zoo = tmp_path / "pama_ddpg.yml"
+    zoo.write_text(
+        "default:\n  algo: pama_ddpg\n  policy: CentralisedCriticPolicy\n  n_timesteps: 60\n"
+        "  learning_starts: 30\n  batch_size: 16\n  policy_kwargs: {net_arch: [16, 16]}\n"
+        "  lower: {omega_f: 0.1}\n  env_kwargs: {config_overrides: {episode.minutes: 60}}\n"
+    )
+    logs = tmp_path / "logs"
+    argv = ["train", "-c", str(zoo), "--log-folder", str(logs), "--no-progress", "--record", str(MERRA)]
+    assert main([*argv, "--columns", "speed=WS50m_m/s,direction=WD50m_deg"]) == 0
+    (run,) = (logs / "pama_ddpg").iterdir()
+    saved = (run / "sb3_wsis-WSISLower-v0" / "wsis_config.yml").read_text()
+    assert str(MERRA) in saved and "speed=WS50m_m/s,direction=WD50m_deg" in saved
+    capsys.readouterr()
+    # A header the file does not have is one message, before anything is trained.
+    assert main([*argv, "--columns", "speed=Spd_50m"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and "Spd_50m" in err
+    assert len(list((logs / "pama_ddpg").iterdir())) == 1

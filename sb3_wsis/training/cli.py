@@ -8,6 +8,7 @@ works (click options take one value; the rest arrive as extra arguments)::
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -49,18 +50,42 @@ def train_command(
     progress: Annotated[
         bool, typer.Option("--progress/--no-progress", "-P", help="Show the progress bar.")
     ] = True,
+    record: Annotated[
+        Path | None,
+        typer.Option(
+            "--record",
+            help="Train on your own wind CSV: its days are split into training pool, validation and "
+            "test days by the shipped record's rules (-params env_kwargs.config_overrides.data.record).",
+        ),
+    ] = None,
+    columns: Annotated[
+        str | None,
+        typer.Option(
+            "--columns",
+            help="Which header of the wind CSV is which column, e.g. speed=Spd_50m,direction=Dir_50m "
+            "(-params env_kwargs.config_overrides.data.columns).",
+        ),
+    ] = None,
 ) -> None:
     """Train ddpg, ma_ddpg or pama_ddpg from an rl-zoo style config into logs/<algo>/<Env>_<N>/."""
     extra = list(ctx.args)
     bad = [a for a in extra if ":" not in a or a.startswith("-")]
     if bad:
         raise UserError(f"train: unexpected arguments {bad} (hyperparameters are key:value after -params)")
+    # The flags are spelled-out -params, given last so that they win over the config's keys; the
+    # value is a quoted YAML string, so that a path is never read as a number or a mapping.
+    data = {"record": record, "columns": columns}
+    flags = [
+        f"env_kwargs.config_overrides.data.{key}:{json.dumps(str(value))}"
+        for key, value in data.items()
+        if value is not None
+    ]
     path = train(
         config_path=config,
         algo=algo,
         n_timesteps=n_timesteps,
         seed=seed,
-        params=[*(params or []), *extra],
+        params=[*(params or []), *extra, *flags],
         log_folder=log_folder,
         resume=resume,
         progress=progress,

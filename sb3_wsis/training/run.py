@@ -23,6 +23,7 @@ episode is not replayed (a new day starts).
 from __future__ import annotations
 
 import shlex
+import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -224,7 +225,14 @@ def train(
         # Process-wide in torch: set for the run, restored after (docs/learning.md, "Training speed").
         th.set_num_threads(exp.run["torch_threads"])
     try:
-        trainer = _build(exp, run, seed, checkpoint)
+        try:
+            trainer = _build(exp, run, seed, checkpoint)
+        except UserError:
+            # A mistake found while building (a record's column, its days) leaves no new run
+            # folder that looks like a run; a resumed run's folder is the user's and stays.
+            if resume is None:
+                shutil.rmtree(run, ignore_errors=True)
+            raise
         callback = None if make_callback is None else make_callback(trainer)
         trainer.learn(total, progress_bar=progress, callback=callback)
         # A Ctrl-C or SIGTERM during the final save waits for it: the model file is then whole
