@@ -28,6 +28,7 @@ from sb3_wsis.data.days import WindDay
 from sb3_wsis.envs.days import DaySource, to_series
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.evaluation.runner import EpisodeResult, play_day
+from sb3_wsis.physics.grid import VO_TOLERANCE
 from sb3_wsis.system.config import WSISConfig, preset
 
 REALISTIC = preset("realistic")
@@ -306,3 +307,14 @@ def test_oracle_is_at_least_every_controller_with_the_same_upper_level(
     tol = 1e-6 * (1.0 + abs(bound))
     beaten = {name: value for name, value in others.items() if value > bound + tol}
     assert not beaten, f"oracle {bound} beaten by {beaten}"
+
+
+def test_mpc_counts_no_violation_that_is_only_float32_rounding() -> None:
+    # Seed preset, high day, around minute 1000: the plans hold the ramp at the threshold while
+    # the farm makes 70-75 MW, where the float32 observation of P_W is ~4e-6 MW coarse.
+    config = preset("seed").replace(**{"episode.minutes": 120})
+    d = window(evaluation_days("seed")["high"], 960, 120)
+    frame = play(config, d, MPCLower()).frame
+    excess = frame["P_FG"].to_numpy() - config.grid.ramp_limit
+    assert np.any(np.abs(excess) < 1e-4)  # the plans do go to the threshold here
+    assert not np.any((excess > VO_TOLERANCE) & (excess < 1e-4))

@@ -149,6 +149,16 @@ class Forecast(ABC):
         """P_G(-1) (MW) at the first minute: the measured one."""
         return state.p_grid_prev
 
+    def rounding(self) -> float:
+        """Bound (MW) of the error of ``P_W(t) - P_G(t-1)`` as planned, against the plant's.
+
+        Both are float32 measurements here (P_G(t-1) is the last minute's measured P_W less the
+        battery's power), each rounded by up to half the float32 spacing at the observation
+        box's bound: a plan that puts the grid's ramp at the threshold can exceed it by this
+        much on the plant (1.3e-6 to 2.7e-6 MW on the seed preset's largest powers).
+        """
+        return float(np.spacing(np.float32(self.scales.power_bound))) * self.scales.power
+
 
 class PersistenceForecast(Forecast):
     """The speed and direction measured at minute ``t`` hold over the whole horizon."""
@@ -243,11 +253,19 @@ class _SeriesForecast(Forecast):
     def reset(self, context: EpisodeContext, upper: BaseController) -> None:
         super().reset(context, upper)
         self.plan = planned_farm_power(context.config, context.series, upper)
+        #: Whether each of the last two powers read was the measurement (not the exact value).
+        self._measured = (False, False)
 
     def _exact(self, exact: float, measured: float) -> float:
         # The exact value when it is the measured quantity (the float32 observation rounds
-        # powers by ~1e-6 MW), the measurement otherwise.
-        return exact if abs(exact - measured) <= MEASUREMENT_TOL * self.scales.power else measured
+        # powers by ~1e-6 MW), the measurement otherwise (a plant that is not the model).
+        take = abs(exact - measured) <= MEASUREMENT_TOL * self.scales.power
+        self._measured = (self._measured[1], not take)
+        return exact if take else measured
+
+    def rounding(self) -> float:
+        """0 while the last two powers read (P_W(t), and P_W(t-1) or P_G(-1)) were exact."""
+        return super().rounding() if any(self._measured) else 0.0
 
     def initial_grid_power(self, state: LowerState) -> float:
         return self._exact(self.plan.p_grid_initial, state.p_grid_prev)

@@ -226,6 +226,8 @@ class _Program:
     p_grid_prev: float
     terminal: Terminal
     vo_weight: float
+    #: The threshold the program plans against: R less the caller's margin.
+    ramp: float
     c: NDArray[np.float64]
     b_ub: NDArray[np.float64]
     b_eq: NDArray[np.float64]
@@ -295,6 +297,7 @@ class BatteryLP:
         p_grid_prev: float,
         terminal: Terminal | None = None,
         vo_weight: float = 0.0,
+        margin: float = 0.0,
     ) -> LPPlan:
         """Optimal schedule over ``len(p_wind)`` minutes.
 
@@ -305,6 +308,9 @@ class BatteryLP:
         :param terminal: the terminal rule (default :class:`Terminal` ``free``).
         :param vo_weight: cost ($) of each minute above the threshold; > 0 solves the exact
             violation count as a MILP.
+        :param margin: plan against the threshold ``R - margin`` (MW/min), e.g. the error bound
+            of a measured ``p_wind``, so that a plan at the threshold is one on the plant too;
+            the plan's objective and violations are still those of Eqs. 22-24 at ``R``.
         :return: the schedule, free of simultaneous charging and discharging.
         """
         w = np.asarray(p_wind, dtype=np.float64).ravel()
@@ -316,8 +322,10 @@ class BatteryLP:
             raise ValueError("p_wind and price must be finite")
         if not vo_weight >= 0:
             raise ConfigError(f"vo_weight: must be >= 0 $ per violation, got {vo_weight!r}")
+        if not 0 <= margin < self.ramp:
+            raise ConfigError(f"LP margin: must be in [0, {self.ramp}) MW/min, got {margin!r}")
         prog = self._program(
-            w, pr, float(energy), float(p_grid_prev), terminal or Terminal(), float(vo_weight)
+            w, pr, float(energy), float(p_grid_prev), terminal or Terminal(), float(vo_weight), float(margin)
         )
         no_binaries = np.zeros(0, dtype=np.intp)
         x = self._milp(prog, no_binaries) if prog.vo_weight > 0 else self._linprog(prog)
@@ -337,6 +345,7 @@ class BatteryLP:
         pg0: float,
         term: Terminal,
         vo: float,
+        margin: float = 0.0,
     ) -> _Program:
         s = self.structure(w.size)
         h, dt = s.h, self.dt
@@ -350,7 +359,8 @@ class BatteryLP:
         b_ub = np.empty(3 * h + 2)
         b_ub[:h] = -dw
         b_ub[h : 2 * h] = dw
-        b_ub[2 * h : 3 * h] = self.ramp
+        ramp = self.ramp - margin
+        b_ub[2 * h : 3 * h] = ramp
         b_eq = np.zeros(h)
         b_eq[0] = e0
         lb, ub = s.lb.copy(), s.ub.copy()
@@ -367,7 +377,7 @@ class BatteryLP:
                         f"terminal energy: must be <= e_max ({self.battery.e_max} MWh), got {term.energy}"
                     )
                 lb[3 * h - 1] = max(lb[3 * h - 1], term.energy)
-        return _Program(s, w, pr, e0, pg0, term, vo, c, b_ub, b_eq, lb, ub)
+        return _Program(s, w, pr, e0, pg0, term, vo, ramp, c, b_ub, b_eq, lb, ub)
 
     def _linprog(self, prog: _Program) -> NDArray[np.float64]:
         # The stubs take A_ub and A_eq dense and the bounds as (min, max) pairs; HiGHS reads the
@@ -416,7 +426,7 @@ class BatteryLP:
             big = np.abs(np.diff(prog.w, prepend=prog.p_grid_prev)) + b.p_charge_max + b.p_discharge_max
             blocks.append(_sparse((h, width), (t, 3 * h + t, np.ones(h)), (t, n + k + t, -big)))
             lo.append(np.full(h, -np.inf))
-            hi.append(np.full(h, self.ramp))
+            hi.append(np.full(h, prog.ramp))
         cost = np.concatenate([prog.c, np.zeros(k), np.full(n_vo, prog.vo_weight)])
         integrality = np.concatenate([np.zeros(n), np.ones(k + n_vo)])
         bounds = Bounds(

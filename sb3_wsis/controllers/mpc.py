@@ -21,6 +21,13 @@ arithmetic as the plant): the float32 observation rounds the energy by up to ~4e
 for a plan that fills the battery to be clipped by the safety projection. The tracked values
 are checked against every observation and replaced by it when they disagree by more than
 float32 rounding (e.g. a plant started at another energy).
+
+Measurement resolution: a causal forecast's P_W(t) is the float32 observation, rounded by up to
+~1e-6 MW, so a plan that holds the grid's ramp exactly at the threshold could exceed it on the
+plant by a few 1e-6 MW and be counted as a violation (VO's tolerance is 1e-6 MW). The program
+plans against the threshold less that bound (:meth:`Forecast.rounding
+<sb3_wsis.controllers.forecast.Forecast.rounding>`; 0 for forecasts that read the exact
+powers), while its objective is still Eqs. 22-24's at the threshold itself.
 """
 
 from __future__ import annotations
@@ -172,7 +179,10 @@ class MPCLower(BaseController):
         p_wind = self.forecast.predict(t, horizon, obs, m)
         price = self.forecast.price(t, horizon, m)
         energy, pg = self._state(m)
-        return self.lp.solve(p_wind, price, energy, pg, self._terminal(t, horizon, price))
+        # Plan inside the threshold by what the measurements cannot resolve, so that a counted
+        # violation is one of the physics, not of float32 rounding.
+        margin = self.forecast.rounding()
+        return self.lp.solve(p_wind, price, energy, pg, self._terminal(t, horizon, price), margin=margin)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float64]:
         """The first minute of the optimal plan.
