@@ -302,3 +302,22 @@ def test_render_draws_a_frame_on_every_environment(env_id: str) -> None:
     assert plain.unwrapped.render() is None
     with pytest.raises(UserError, match="render_mode: one of"):
         type(plain.unwrapped)(render_mode="video")
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        ({}, 233.0),  # the Jensen plant's wake table has 1-degree bins
+        ({"wake.direction_resolution": 0.1}, 233.4),
+        ({"plant.engine": "pywake"}, 233.4),  # PyWake takes any direction
+    ],
+)
+def test_records_name_the_direction_the_wakes_were_evaluated_at(
+    overrides: dict[str, object], expected: float
+) -> None:
+    fixed = {"data.direction": "fixed", "data.fixed_direction": 233.4, "episode.minutes": 5}
+    env = WSISLowerEnv("realistic", days="test", config_overrides={**fixed, **overrides})
+    env.reset(seed=0)
+    info = env.step(env.action_space.sample())[4]
+    assert info["wind_direction"] == 233.4
+    assert info["wake_direction"] == pytest.approx(expected, abs=1e-9)

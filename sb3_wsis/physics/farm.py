@@ -68,6 +68,13 @@ class Farm:
         table = WakeTable(x, y, turbine.diameter, k, overlap, resolution, enabled=wake)
         return cls(turbine, table, combination)
 
+    def wake_direction(self, direction: ArrayLike) -> NDArray[np.float64]:
+        """The direction (deg) the wake geometry is evaluated at: the centre of its bin.
+
+        :param direction: wind directions (deg).
+        """
+        return self.table.bin_of(direction).astype(np.float64) * self.table.resolution
+
     def evaluate(self, speed: ArrayLike, direction: ArrayLike, alpha: ArrayLike) -> FarmState:
         """Steady-state farm for each minute of a block.
 

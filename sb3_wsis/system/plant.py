@@ -55,6 +55,9 @@ class MinuteRecord(TypedDict):
     :param minute: the minute of the episode (0 first).
     :param wind_speed: free-stream speed U_inf (m/s).
     :param wind_direction: wind direction (deg).
+    :param wake_direction: the direction (deg) the plant's wakes were evaluated at: the centre
+        of the wake table's bin (``wake.direction_resolution``) on the Jensen engine, the true
+        direction on PyWake.
     :param price: electricity price Pr ($/MWh).
     :param alpha: effective induction of each turbine (what its rotor ran at: parked outside
         cut-in and cut-out, lowered at rated power; Eqs. 2-4).
@@ -79,6 +82,7 @@ class MinuteRecord(TypedDict):
     minute: int
     wind_speed: float
     wind_direction: float
+    wake_direction: float
     price: float
     alpha: NDArray[np.float64]
     turbine_speed: NDArray[np.float64]
@@ -233,6 +237,7 @@ class Plant:
         self.minutes = len(series)
         self._speed = series.speed.tolist()
         self._direction = series.direction.tolist()
+        self._wake_direction = self.farm.wake_direction(series.direction).tolist()
         self._price = series.price.tolist()
         self.t = 0
         self.energy = float(self.config.battery.e_initial if energy is None else energy)
@@ -373,6 +378,7 @@ class Plant:
             "minute": t,
             "wind_speed": self._speed[t],
             "wind_direction": self._direction[t],
+            "wake_direction": self._wake_direction[t],
             "price": price,
             "alpha": alpha,
             "turbine_speed": block.speed[row].copy(),

@@ -1,10 +1,10 @@
 """Farm engines the plant can run on, besides our own Jensen :class:`~sb3_wsis.physics.farm.Farm`.
 
 An engine is anything with the part of :class:`~sb3_wsis.physics.farm.Farm`'s interface the
-plant uses (:class:`FarmEngine`): ``n``, ``turbine`` and ``evaluate``, vectorised over a block
-of minutes with the inductions held. Engines that pay a fixed cost per call (an external wake
-library) also carry a :class:`BlockMemo`, which the plant uses to evaluate ahead and to reuse
-blocks whose inputs repeat.
+plant uses (:class:`FarmEngine`): ``n``, ``turbine``, ``wake_direction`` and ``evaluate``,
+vectorised over a block of minutes with the inductions held. Engines that pay a fixed cost per
+call (an external wake library) also carry a :class:`BlockMemo`, which the plant uses to
+evaluate ahead and to reuse blocks whose inputs repeat.
 
 Like the rest of :mod:`sb3_wsis.physics`, nothing here imports the rest of the package; an
 engine's own library is imported only when the engine is built.
@@ -31,6 +31,10 @@ class FarmEngine(Protocol):
 
     def evaluate(self, speed: ArrayLike, direction: ArrayLike, alpha: ArrayLike) -> FarmState:
         """Steady-state farm for each minute of a block; see :meth:`Farm.evaluate`."""
+        ...
+
+    def wake_direction(self, direction: ArrayLike) -> NDArray[np.float64]:
+        """The directions (deg) the wakes are evaluated at; see :meth:`Farm.wake_direction`."""
         ...
 
 

@@ -201,6 +201,13 @@ class PyWakeFarm:
         )
         return np.asarray(ws_eff)[:, :, 0], np.asarray(power)[:, :, 0]
 
+    def wake_direction(self, direction: ArrayLike) -> NDArray[np.float64]:
+        """The direction (deg) the wakes are evaluated at: the true one (PyWake takes any).
+
+        :param direction: wind directions (deg).
+        """
+        return np.asarray(direction, dtype=np.float64) % 360.0
+
     def evaluate(self, speed: ArrayLike, direction: ArrayLike, alpha: ArrayLike) -> FarmState:
         """Steady-state farm for each minute of a block, in one PyWake call.
 
