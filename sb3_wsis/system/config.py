@@ -3,9 +3,12 @@
 Every quantity of the plant, the economics, the rewards and the episodes lives in one of the
 frozen dataclasses below, grouped under :class:`WSISConfig`. Configs are built from presets
 (:func:`preset`), from YAML (:func:`load_config`) or from nested mappings
-(:meth:`WSISConfig.from_dict`); every path validates at the boundary. An unknown key, a wrong
-type, an out-of-range value or an inconsistent combination raises :class:`~sb3_wsis.errors.ConfigError`
-with one message naming the dotted key and what is allowed.
+(:meth:`WSISConfig.from_dict`); every path validates at the boundary. The sections are pydantic
+dataclasses (:mod:`sb3_wsis.common.validation`): types and bounds are declared with the fields,
+the checks across fields are each section's ``validate``, which a :class:`WSISConfig` runs
+when it is made. An unknown key, a wrong type, an out-of-range value or an inconsistent
+combination raises :class:`~sb3_wsis.errors.ConfigError` with one message naming the dotted key
+and what is allowed.
 
 Units: MW, MWh, minutes, m, m/s, degrees, $ and $/MWh. The time step is one minute
 (``dt = 1/60`` h) throughout, as in the seed.
@@ -16,17 +19,28 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-import types
-import typing
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin, get_type_hints
+from typing import Annotated, Any, Literal
 
 import yaml
+from pydantic import TypeAdapter, ValidationError
+from pydantic.dataclasses import dataclass
 
 from sb3_wsis.common.csv_columns import parse_columns
 from sb3_wsis.common.io import atomic_write_text
+from sb3_wsis.common.validation import (
+    CONFIG,
+    Allowed,
+    Flag,
+    Integer,
+    Number,
+    Problem,
+    Text,
+    first_problem,
+    type_words,
+)
 from sb3_wsis.common.yaml_io import brief, load_yaml_file
 from sb3_wsis.errors import ConfigError, DataError
 from sb3_wsis.physics.rewards import LowerRevenue
@@ -39,13 +53,13 @@ def _check(ok: bool, key: str, allowed: str, value: Any) -> None:
 
 
 class _Section:
-    """Mixin of the config dataclasses: validation of ranges and consistency after type checks."""
+    """Mixin of the config dataclasses: the checks across fields, after pydantic's of each field."""
 
     def validate(self, prefix: str) -> None:
-        """Raise :class:`ConfigError` if a value is out of range; ``prefix`` is the dotted path."""
+        """Raise :class:`ConfigError` if the fields disagree; ``prefix`` is the dotted path."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class TurbineConfig(_Section):
     """One turbine type, actuator-disk model (seed Eqs. 1-4).
 
@@ -61,28 +75,21 @@ class TurbineConfig(_Section):
         (``a_eff``), which also weakens its wake.
     """
 
-    diameter: float = 100.0
-    air_density: float = 1.2
-    power_scale: float = 0.95
-    yaw: float = 0.0
-    cut_in: float = 3.0
-    cut_out: float = 25.0
-    rated_power: float | None = None
+    diameter: Annotated[Number, Allowed(gt=0, unit="m")] = 100.0
+    air_density: Annotated[Number, Allowed(gt=0, lt=3, unit="kg/m^3")] = 1.2
+    power_scale: Annotated[Number, Allowed(gt=0, le=1.5)] = 0.95
+    yaw: Annotated[Number, Allowed(ge=-45, le=45, unit="degrees")] = 0.0
+    cut_in: Annotated[Number, Allowed(ge=0, unit="m/s")] = 3.0
+    cut_out: Number = 25.0
+    rated_power: Annotated[Number, Allowed(gt=0, unit="MW or null")] | None = None
 
     def validate(self, prefix: str) -> None:
-        _check(self.diameter > 0, f"{prefix}.diameter", "> 0 m", self.diameter)
-        _check(0 < self.air_density < 3, f"{prefix}.air_density", "in (0, 3) kg/m^3", self.air_density)
-        _check(0 < self.power_scale <= 1.5, f"{prefix}.power_scale", "in (0, 1.5]", self.power_scale)
-        _check(-45 <= self.yaw <= 45, f"{prefix}.yaw", "in [-45, 45] degrees", self.yaw)
-        _check(self.cut_in >= 0, f"{prefix}.cut_in", ">= 0 m/s", self.cut_in)
         _check(
             self.cut_out > self.cut_in,
             f"{prefix}.cut_out",
             f"> cut_in ({self.cut_in} m/s)",
             self.cut_out,
         )
-        if self.rated_power is not None:
-            _check(self.rated_power > 0, f"{prefix}.rated_power", "> 0 MW or null", self.rated_power)
 
     def model(self) -> TurbineModel:
         """The physics' turbine constants of this section (yaw converted to radians)."""
@@ -97,7 +104,7 @@ class TurbineConfig(_Section):
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class FarmConfig(_Section):
     """Layout of the farm.
 
@@ -112,16 +119,13 @@ class FarmConfig(_Section):
     :param y: explicit north coordinates (m), one per turbine.
     """
 
-    n_turbines: int = 6
-    spacing: float = 5.0
-    orientation: float = 270.0
-    x: tuple[float, ...] | None = None
-    y: tuple[float, ...] | None = None
+    n_turbines: Annotated[Integer, Allowed(ge=1, le=200, noun="an integer")] = 6
+    spacing: Annotated[Number, Allowed(gt=0, unit="rotor diameters")] = 5.0
+    orientation: Annotated[Number, Allowed(ge=0, le=360, unit="degrees")] = 270.0
+    x: tuple[Number, ...] | None = None
+    y: tuple[Number, ...] | None = None
 
     def validate(self, prefix: str) -> None:
-        _check(1 <= self.n_turbines <= 200, f"{prefix}.n_turbines", "an integer in [1, 200]", self.n_turbines)
-        _check(self.spacing > 0, f"{prefix}.spacing", "> 0 rotor diameters", self.spacing)
-        _check(0 <= self.orientation <= 360, f"{prefix}.orientation", "in [0, 360] degrees", self.orientation)
         if (self.x is None) != (self.y is None):
             raise ConfigError(f"config key '{prefix}.x'/'{prefix}.y': give both coordinate lists or neither")
         if self.x is not None and self.y is not None:
@@ -131,9 +135,6 @@ class FarmConfig(_Section):
                 f"a list as long as {prefix}.x ({len(self.x)})",
                 list(self.y),
             )
-            for name, values in (("x", self.x), ("y", self.y)):
-                for v in values:
-                    _check(math.isfinite(v), f"{prefix}.{name}", "finite coordinates in metres", v)
 
     def coordinates(self, diameter: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Turbine coordinates (m): the explicit ones, or those of the generated row.
@@ -156,7 +157,7 @@ class FarmConfig(_Section):
         return len(self.x) if self.x is not None else self.n_turbines
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class WakeConfig(_Section):
     """Jensen (Park) top-hat wake, seed Eqs. (5)-(6).
 
@@ -172,15 +173,14 @@ class WakeConfig(_Section):
     :param enabled: ``False`` switches the wake effect off (each turbine sees the free stream).
     """
 
-    k: float = 0.08
+    k: Annotated[Number, Allowed(gt=0, lt=1)] = 0.08
     combination: Literal["rss", "linear", "max"] = "rss"
     overlap: Literal["hub", "area"] = "hub"
-    advection_delay: bool = False
-    direction_resolution: float = 1.0
-    enabled: bool = True
+    advection_delay: Flag = False
+    direction_resolution: Number = 1.0
+    enabled: Flag = True
 
     def validate(self, prefix: str) -> None:
-        _check(0 < self.k < 1, f"{prefix}.k", "in (0, 1)", self.k)
         _check(
             0.01 <= self.direction_resolution <= 30 and (360 / self.direction_resolution).is_integer(),
             f"{prefix}.direction_resolution",
@@ -193,7 +193,7 @@ class WakeConfig(_Section):
 PlantDeficit = Literal["niayifar", "bastankhah", "turbopark", "jensen"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class PlantConfig(_Section):
     """The engine that simulates the plant's farm (issue 11: a plant the controllers do not model).
 
@@ -224,13 +224,10 @@ class PlantConfig(_Section):
     engine: Literal["jensen", "pywake"] = "jensen"
     deficit: PlantDeficit = "niayifar"
     turbulence: Literal["crespo-hernandez", "none"] = "crespo-hernandez"
-    ambient_ti: float = 0.1
-
-    def validate(self, prefix: str) -> None:
-        _check(0 < self.ambient_ti <= 0.5, f"{prefix}.ambient_ti", "in (0, 0.5]", self.ambient_ti)
+    ambient_ti: Annotated[Number, Allowed(gt=0, le=0.5)] = 0.1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class BatteryConfig(_Section):
     """Battery energy storage, seed Eqs. (7)-(9).
 
@@ -245,19 +242,17 @@ class BatteryConfig(_Section):
     :param enabled: ``False`` removes the battery (P_B = 0 always).
     """
 
-    capacity: float = 6.0
-    e_min: float = 0.6
-    e_max: float = 5.4
-    e_initial: float = 3.0
-    p_charge_max: float = 3.0
-    p_discharge_max: float = 3.0
-    eta_charge: float = 0.98
-    eta_discharge: float = 0.98
-    enabled: bool = True
+    capacity: Annotated[Number, Allowed(gt=0, unit="MWh")] = 6.0
+    e_min: Annotated[Number, Allowed(ge=0, unit="MWh")] = 0.6
+    e_max: Number = 5.4
+    e_initial: Number = 3.0
+    p_charge_max: Annotated[Number, Allowed(ge=0, unit="MW")] = 3.0
+    p_discharge_max: Annotated[Number, Allowed(ge=0, unit="MW")] = 3.0
+    eta_charge: Annotated[Number, Allowed(gt=0, le=1)] = 0.98
+    eta_discharge: Annotated[Number, Allowed(gt=0, le=1)] = 0.98
+    enabled: Flag = True
 
     def validate(self, prefix: str) -> None:
-        _check(self.capacity > 0, f"{prefix}.capacity", "> 0 MWh", self.capacity)
-        _check(self.e_min >= 0, f"{prefix}.e_min", ">= 0 MWh", self.e_min)
         _check(
             self.e_max <= self.capacity,
             f"{prefix}.e_max",
@@ -271,10 +266,6 @@ class BatteryConfig(_Section):
             f"in [e_min, e_max] = [{self.e_min}, {self.e_max}] MWh",
             self.e_initial,
         )
-        _check(self.p_charge_max >= 0, f"{prefix}.p_charge_max", ">= 0 MW", self.p_charge_max)
-        _check(self.p_discharge_max >= 0, f"{prefix}.p_discharge_max", ">= 0 MW", self.p_discharge_max)
-        _check(0 < self.eta_charge <= 1, f"{prefix}.eta_charge", "in (0, 1]", self.eta_charge)
-        _check(0 < self.eta_discharge <= 1, f"{prefix}.eta_discharge", "in (0, 1]", self.eta_discharge)
 
     @property
     def soc_range(self) -> tuple[float, float]:
@@ -282,7 +273,7 @@ class BatteryConfig(_Section):
         return self.e_min / self.capacity, self.e_max / self.capacity
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class DegradationConfig(_Section):
     """Linearised degradation cost (Bordin et al. 2017), seed Eqs. (10)-(13).
 
@@ -299,16 +290,15 @@ class DegradationConfig(_Section):
     """
 
     method: Literal["throughput", "table"] = "throughput"
-    replacement_cost: float = 900.0
-    lifetime_throughput: float = 1.344
-    round_trip_sqrt: float = 0.89
-    dod: tuple[float, ...] = ()
-    cycles: tuple[float, ...] = ()
-    enabled: bool = True
+    replacement_cost: Annotated[Number, Allowed(ge=0, unit="$")] = 900.0
+    lifetime_throughput: Number = 1.344
+    round_trip_sqrt: Annotated[Number, Allowed(gt=0, le=1)] = 0.89
+    dod: tuple[Number, ...] = ()
+    cycles: tuple[Number, ...] = ()
+    enabled: Flag = True
 
     def validate(self, prefix: str) -> None:
-        _check(self.replacement_cost >= 0, f"{prefix}.replacement_cost", ">= 0 $", self.replacement_cost)
-        _check(0 < self.round_trip_sqrt <= 1, f"{prefix}.round_trip_sqrt", "in (0, 1]", self.round_trip_sqrt)
+        # The lifetime's inputs are checked only for the method that reads them.
         if self.method == "throughput":
             _check(
                 self.lifetime_throughput > 0,
@@ -329,7 +319,7 @@ class DegradationConfig(_Section):
                 _check(c > 0, f"{prefix}.cycles", "positive cycle counts", c)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class GridConfig(_Section):
     """Grid connection, price and the fluctuation rule (seed Eqs. 14, 17-18, 21, 23-24).
 
@@ -343,23 +333,14 @@ class GridConfig(_Section):
         farms below 30 MW: 10 MW per 10 minutes.
     """
 
-    price: float = 300.0
-    ramp_limit: float = 3.0
-    nu: float = 10.0
-    window_minutes: int = 10
-    window_limit: float = 10.0
-
-    def validate(self, prefix: str) -> None:
-        _check(self.price >= 0, f"{prefix}.price", ">= 0 $/MWh", self.price)
-        _check(self.ramp_limit > 0, f"{prefix}.ramp_limit", "> 0 MW/min", self.ramp_limit)
-        _check(self.nu >= 1, f"{prefix}.nu", ">= 1 (the penalty must stay convex)", self.nu)
-        _check(
-            1 <= self.window_minutes <= 120, f"{prefix}.window_minutes", "in [1, 120]", self.window_minutes
-        )
-        _check(self.window_limit > 0, f"{prefix}.window_limit", "> 0 MW", self.window_limit)
+    price: Annotated[Number, Allowed(ge=0, unit="$/MWh")] = 300.0
+    ramp_limit: Annotated[Number, Allowed(gt=0, unit="MW/min")] = 3.0
+    nu: Annotated[Number, Allowed(ge=1, unit="(the penalty must stay convex)")] = 10.0
+    window_minutes: Annotated[Integer, Allowed(ge=1, le=120)] = 10
+    window_limit: Annotated[Number, Allowed(gt=0, unit="MW")] = 10.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class RewardConfig(_Section):
     """Weights of the agents' rewards (seed Eqs. 26-29, Table 1), which
     :mod:`sb3_wsis.physics.rewards` computes.
@@ -378,20 +359,14 @@ class RewardConfig(_Section):
         joint and upper agents control P_W and keep the farm's revenue.
     """
 
-    beta1: float = 5.0
-    beta2: float = 10.0
-    kappa: float = 10.0
-    scale: float = 1.0
+    beta1: Annotated[Number, Allowed(ge=0)] = 5.0
+    beta2: Annotated[Number, Allowed(ge=0)] = 10.0
+    kappa: Annotated[Number, Allowed(ge=0)] = 10.0
+    scale: Annotated[Number, Allowed(gt=0)] = 1.0
     lower_revenue: LowerRevenue = "grid"
 
-    def validate(self, prefix: str) -> None:
-        for name in ("beta1", "beta2", "kappa"):
-            value = getattr(self, name)
-            _check(value >= 0, f"{prefix}.{name}", ">= 0", value)
-        _check(self.scale > 0, f"{prefix}.scale", "> 0", self.scale)
 
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class DataConfig(_Section):
     """Where wind days come from and how 10-minute statistics become one-minute wind.
 
@@ -416,31 +391,22 @@ class DataConfig(_Section):
 
     interpolation: Literal["linear", "mean_preserving"] = "linear"
     turbulence: Literal["none", "ar1"] = "none"
-    rho: float = 0.43
-    sigma_ratio: float = 0.65
+    rho: Annotated[Number, Allowed(ge=0, lt=1)] = 0.43
+    sigma_ratio: Annotated[Number, Allowed(ge=0, le=2)] = 0.65
     direction: Literal["measured", "fixed"] = "fixed"
-    fixed_direction: float = 270.0
-    seed: int = 0
-    columns: str = ""
-    record: str = ""
+    fixed_direction: Annotated[Number, Allowed(ge=0, le=360, unit="degrees")] = 270.0
+    seed: Annotated[Integer, Allowed(ge=0, text="a non-negative integer")] = 0
+    columns: Text = ""
+    record: Text = ""
 
     def validate(self, prefix: str) -> None:
         try:
             parse_columns(self.columns, f"{prefix}.columns")
         except DataError as exc:
             raise ConfigError(str(exc)) from None
-        _check(0 <= self.rho < 1, f"{prefix}.rho", "in [0, 1)", self.rho)
-        _check(0 <= self.sigma_ratio <= 2, f"{prefix}.sigma_ratio", "in [0, 2]", self.sigma_ratio)
-        _check(
-            0 <= self.fixed_direction <= 360,
-            f"{prefix}.fixed_direction",
-            "in [0, 360] degrees",
-            self.fixed_direction,
-        )
-        _check(self.seed >= 0, f"{prefix}.seed", "a non-negative integer", self.seed)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class EpisodeConfig(_Section):
     """Episodes and the agents' timing.
 
@@ -454,25 +420,21 @@ class EpisodeConfig(_Section):
         inductions, which the safety rule (Eq. 25) clips and the kappa penalty (Eq. 27) charges.
     """
 
-    f: int = 5
-    minutes: int = 1440
-    random_start: bool = False
-    induction_margin: float = 0.1
+    f: Annotated[Integer, Allowed(ge=1, le=120, noun="an integer", unit="minutes")] = 5
+    minutes: Integer = 1440
+    random_start: Flag = False
+    induction_margin: Annotated[Number, Allowed(ge=0, le=1)] = 0.1
 
     def validate(self, prefix: str) -> None:
-        _check(1 <= self.f <= 120, f"{prefix}.f", "an integer in [1, 120] minutes", self.f)
         _check(
             self.f <= self.minutes <= 1440,
             f"{prefix}.minutes",
             f"an integer in [f, 1440] = [{self.f}, 1440]",
             self.minutes,
         )
-        _check(
-            0 <= self.induction_margin <= 1, f"{prefix}.induction_margin", "in [0, 1]", self.induction_margin
-        )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=CONFIG)
 class WSISConfig(_Section):
     """The whole system: plant, economics, rewards, data and episodes.
 
@@ -480,7 +442,7 @@ class WSISConfig(_Section):
         ``realistic-hifi`` or ``custom``): every result names it.
     """
 
-    name: str = "custom"
+    name: Text = "custom"
     turbine: TurbineConfig = field(default_factory=TurbineConfig)
     farm: FarmConfig = field(default_factory=FarmConfig)
     wake: WakeConfig = field(default_factory=WakeConfig)
@@ -491,6 +453,10 @@ class WSISConfig(_Section):
     reward: RewardConfig = field(default_factory=RewardConfig)
     data: DataConfig = field(default_factory=DataConfig)
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+    def __post_init__(self) -> None:
+        # pydantic has checked each field; what remains is how they fit together.
+        self.validate()
 
     def validate(self, prefix: str = "") -> None:
         for f in dataclasses.fields(self):
@@ -544,10 +510,10 @@ class WSISConfig(_Section):
                 raise ConfigError(f"config key 'preset': must be one of {sorted(PRESETS)}, got {brief(name)}")
             base = preset(name)
         base = base if base is not None else cls()
-        config = _merge(base, data, "")
-        assert isinstance(config, WSISConfig)
-        config.validate()
-        return config
+        try:
+            return _ADAPTER.validate_python(_merged(_ADAPTER.dump_python(base, mode="json"), data))
+        except ValidationError as exc:
+            raise _refusal(first_problem(exc, WSISConfig, data)) from None
 
     def to_dict(self, resolved: bool = True) -> dict[str, Any]:
         """Nested plain-Python mapping, suitable for YAML.
@@ -555,7 +521,7 @@ class WSISConfig(_Section):
         :param resolved: write the turbine coordinates explicitly (the run folder's config then
             needs nothing else to rebuild the farm).
         """
-        out: dict[str, Any] = _to_plain(self)  # a dataclass becomes a dict
+        out: dict[str, Any] = _ADAPTER.dump_python(self, mode="json")  # tuples become lists
         if resolved:
             xs, ys = self.farm.coordinates(self.turbine.diameter)
             out["farm"]["x"], out["farm"]["y"] = list(xs), list(ys)
@@ -593,87 +559,39 @@ class WSISConfig(_Section):
         return nominal_power(self.turbine.model(), self.n_turbines)
 
 
-def _type_name(tp: Any) -> str:
-    origin = get_origin(tp)
-    if origin is Literal:
-        return "one of " + ", ".join(repr(a) for a in get_args(tp))
-    if origin in (types.UnionType, typing.Union):
-        return " or ".join(_type_name(a) for a in get_args(tp))
-    if origin is tuple:
-        return f"a list of {_type_name(get_args(tp)[0])}"
-    if tp is type(None):
-        return "null"
-    if dataclasses.is_dataclass(tp):
-        return "a mapping"
-    return {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(tp, str(tp))
+_ADAPTER = TypeAdapter(WSISConfig)
 
 
-def _coerce(value: Any, tp: Any, key: str) -> Any:
-    """Check ``value`` against the annotation ``tp``; numbers widen int -> float, lists -> tuples."""
-    origin = get_origin(tp)
-    if origin in (types.UnionType, typing.Union):
-        for option in get_args(tp):
-            try:
-                return _coerce(value, option, key)
-            except ConfigError:
-                continue
-        raise ConfigError(f"config key '{key}': must be {_type_name(tp)}, got {brief(value)}")
-    if tp is type(None):
-        if value is None:
-            return None
-    elif origin is Literal:
-        if value in get_args(tp):
-            return value
-    elif origin is tuple:
-        if isinstance(value, list | tuple):
-            return tuple(_coerce(v, get_args(tp)[0], key) for v in value)
-    elif tp is bool:
-        if isinstance(value, bool):
-            return value
-    elif tp is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-        if isinstance(value, float) and value.is_integer():
-            return int(value)
-    elif tp is float:
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            if not math.isfinite(float(value)):
-                raise ConfigError(f"config key '{key}': must be a finite number, got {brief(value)}")
-            return float(value)
-    elif tp is str and isinstance(value, str):
-        return value
-    raise ConfigError(f"config key '{key}': must be {_type_name(tp)}, got {brief(value)}")
-
-
-def _merge(base: Any, data: Mapping[str, Any], prefix: str) -> Any:
-    hints = get_type_hints(type(base))
-    names = [f.name for f in dataclasses.fields(base)]
-    changes: dict[str, Any] = {}
+def _merged(base: dict[str, Any], data: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with the keys of ``data`` replaced, section by section."""
+    out = dict(base)
     for key, value in data.items():
-        dotted = f"{prefix}.{key}" if prefix else str(key)
-        if key not in names:
-            close = difflib.get_close_matches(str(key), names, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ConfigError(
-                f"config key '{dotted}': unknown key{hint}; allowed keys here: {', '.join(names)}"
-            )
-        tp = hints[key]
-        current = getattr(base, key)
-        if dataclasses.is_dataclass(current):
-            if not isinstance(value, Mapping):
-                raise ConfigError(f"config key '{dotted}': must be a mapping, got {brief(value)}")
-            changes[key] = _merge(current, value, dotted)
-        else:
-            changes[key] = _coerce(value, tp, dotted)
-    return dataclasses.replace(base, **changes)
+        current = out.get(key)
+        out[key] = (
+            _merged(current, value) if isinstance(current, dict) and isinstance(value, Mapping) else value
+        )
+    return out
 
 
-def _to_plain(obj: Any) -> Any:
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, tuple):
-        return [_to_plain(v) for v in obj]
-    return obj
+def _refusal(problem: Problem) -> ConfigError:
+    """The one message of a problem pydantic found (the names a key may have when it is unknown)."""
+    if problem.error is not None:
+        return ConfigError(str(problem.error))
+    key = problem.key
+    if problem.kind == "unknown":
+        close = difflib.get_close_matches(key.rsplit(".", 1)[-1], problem.names, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        return ConfigError(
+            f"config key '{key}': unknown key{hint}; allowed keys here: {', '.join(problem.names)}"
+        )
+    if problem.kind == "range" and problem.allowed is not None:
+        return ConfigError(
+            f"config key '{key}': must be {problem.allowed.words()}, got {brief(problem.held)}"
+        )
+    allowed = type_words(problem.annotation)
+    if problem.kind == "finite" and allowed == "a number":
+        allowed = "a finite number"
+    return ConfigError(f"config key '{key}': must be {allowed}, got {brief(problem.value)}")
 
 
 # -- presets ----------------------------------------------------------------------------------
@@ -734,9 +652,7 @@ def preset(name: str) -> WSISConfig:
     """
     if name not in PRESETS:
         raise ConfigError(f"preset: must be one of {sorted(PRESETS)}, got {brief(name)}")
-    config = PRESETS[name]()
-    config.validate()
-    return config
+    return PRESETS[name]()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> WSISConfig:
