@@ -26,6 +26,7 @@ from typing import Annotated, Any, Literal, get_args, get_origin, get_type_hints
 import annotated_types
 from pydantic import BeforeValidator, ConfigDict, Strict, Tag, ValidationError
 from pydantic_core import ErrorDetails
+from typing_extensions import is_typeddict  # typing's misses typing_extensions.TypedDict on 3.11
 
 from sb3_wsis.errors import UserError
 
@@ -93,7 +94,8 @@ class Problem:
     :param kind: ``unknown`` (a key the mapping does not have), ``type`` (a value of the wrong
         type, or not one of the choices), ``finite`` (a NaN), ``range`` (outside its bounds) or
         ``refused`` (a check of the section said why, :attr:`error`).
-    :param value: the value as given (the element, for an element of a list).
+    :param value: the value as given that the words are about: the key's where its
+        :class:`Allowed` is the key's, else what pydantic refused (an element of a list).
     :param annotation: the key's type, unions kept (what :func:`type_words` says).
     :param allowed: the innermost :class:`Allowed` on the way to the value, if any.
     :param names: for ``unknown``, the keys the mapping has.
@@ -152,7 +154,7 @@ def _metadata(tp: Any) -> Iterator[Any]:
 
 def _keys(tp: Any) -> dict[str, Any] | None:
     """The keys of a section (a dataclass or a ``TypedDict``) and their types."""
-    if (isinstance(tp, type) and dataclasses.is_dataclass(tp)) or typing.is_typeddict(tp):
+    if (isinstance(tp, type) and dataclasses.is_dataclass(tp)) or is_typeddict(tp):
         return get_type_hints(tp, include_extras=True)
     return None
 
@@ -175,9 +177,21 @@ def type_words(tp: Any) -> str:
     return words.get(tp, getattr(tp, "__name__", str(tp)))
 
 
-def _problem(error: ErrorDetails, root: Any) -> Problem:
-    """Where one pydantic error is, walking its location through the declared types."""
-    node, path, allowed = root, list[str](), None
+def _child(value: Any, step: str | int) -> Any:
+    """``value[step]`` of a mapping or a list, :data:`_ABSENT` where there is none."""
+    if isinstance(value, Mapping):
+        return value.get(step, _ABSENT)
+    if isinstance(value, list | tuple) and isinstance(step, int) and 0 <= step < len(value):
+        return value[step]
+    return _ABSENT
+
+
+_ABSENT = object()
+
+
+def _problem(error: ErrorDetails, root: Any, data: Any) -> Problem:
+    """Where one pydantic error is: its location walked through the declared types and ``data``."""
+    node, path, allowed, shown = root, list[str](), None, _ABSENT
     for step in error["loc"]:
         bare = _bare(node)
         keys = _keys(bare)
@@ -185,25 +199,29 @@ def _problem(error: ErrorDetails, root: Any) -> Problem:
             if step not in keys:
                 return Problem(".".join([*path, str(step)]), "unknown", error["input"], names=tuple(keys))
             path.append(str(step))
-            node = keys[str(step)]
+            node, data = keys[str(step)], _child(data, step)
         elif isinstance(step, int) and get_origin(bare) in (tuple, list):
             args = get_args(bare)
             node = args[0] if len(args) == 2 and args[1] is Ellipsis else args[min(step, len(args) - 1)]
+            data = _child(data, step)
         elif get_origin(bare) in (types.UnionType, typing.Union):
-            # A discriminated union names the member it chose by its Tag.
+            # A discriminated union names the member it chose by its Tag (no step of the data).
             tagged = [a for a in get_args(bare) if any(m == Tag(str(step)) for m in _metadata(a))]
             if not tagged:
                 break
             node = tagged[0]
         else:
             break
-        allowed = next((m for m in _metadata(node) if isinstance(m, Allowed)), allowed)
+        found = next((m for m in _metadata(node) if isinstance(m, Allowed)), None)
+        if found is not None:
+            allowed, shown = found, data
     key, kind = ".".join(path), error["type"]
+    value = error["input"] if shown is _ABSENT else shown
     cause = error.get("ctx", {}).get("error")
     if kind == "value_error" and isinstance(cause, UserError):
-        return Problem(key, "refused", error["input"], node, allowed, error=cause)
+        return Problem(key, "refused", value, node, allowed, error=cause)
     verdict: Kind = "range" if kind in _RANGE else "finite" if kind == "finite_number" else "type"
-    return Problem(key, verdict, error["input"], node, allowed)
+    return Problem(key, verdict, value, node, allowed)
 
 
 def _order(data: Any, prefix: str = "") -> list[str]:
@@ -226,7 +244,7 @@ def first_problem(error: ValidationError, root: Any, data: Mapping[str, Any]) ->
     :param root: the validated type (a pydantic dataclass or ``TypedDict``).
     :param data: the mapping as the user wrote it.
     """
-    problems = [_problem(e, root) for e in error.errors()]
+    problems = [_problem(e, root, data) for e in error.errors()]
     order = _order(data)
 
     def rank(p: Problem) -> tuple[int, int]:

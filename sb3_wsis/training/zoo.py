@@ -23,7 +23,8 @@ Shared keys apply to both agents, except: ``omega_u``/``omega_f`` belong to the 
 ``gamma`` and ``learning_starts`` are per minute, and the upper agent, which decides every ``f``
 minutes, gets ``gamma ** f`` and ``ceil(learning_starts / f)`` unless its section says
 otherwise. Values are read with :mod:`sb3_wsis.common.yaml_io` (safe, no duplicate keys) and
-checked key by key: an unknown key, a wrong type or an out-of-range value raises
+checked by the validator of the system config (:mod:`sb3_wsis.common.validation`, pydantic)
+against the keys declared below: an unknown key, a wrong type or an out-of-range value raises
 :class:`~sb3_wsis.errors.ConfigError` naming it.
 """
 
@@ -31,16 +32,34 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
+import torch as th
+from pydantic import (
+    AfterValidator,
+    BeforeValidator,
+    Discriminator,
+    PlainValidator,
+    Strict,
+    Tag,
+    TypeAdapter,
+    ValidationError,
+    ValidationInfo,
+    ValidatorFunctionWrapHandler,
+    WrapValidator,
+    with_config,
+)
 from stable_baselines3.common.utils import LinearSchedule
+from typing_extensions import TypedDict  # pydantic reads typing's TypedDict only from Python 3.12
 
 from sb3_wsis.common.activations import ACTIVATIONS
+from sb3_wsis.common.validation import CONFIG, Allowed, Flag, Integer, Number, Text, first_problem, type_words
 from sb3_wsis.common.yaml_io import load_yaml_file, load_yaml_text
 from sb3_wsis.controllers.residual import ResidualSpec
 from sb3_wsis.envs.base import resolve_config
@@ -60,7 +79,8 @@ ALGOS = {
 }
 #: Keys only an ``upper:``/``lower:`` section may hold (they describe one agent's problem).
 SECTION_KEYS = ("residual", "soc_shaping")
-#: Keys that configure one agent (shared, or in an ``upper:``/``lower:`` section).
+#: Keys that configure one agent (shared, or in an ``upper:``/``lower:`` section), as
+#: ``_AgentKeys`` declares them.
 AGENT_KEYS = ("policy", *(k for k in MODEL_KEYS if k != "device"), "noise_type", "noise_std")
 #: Keys that configure the run.
 RUN_KEYS = (
@@ -91,18 +111,7 @@ UNSUPPORTED = {
     "replay_buffer_class": "the replay buffer follows the observation space",
     "use_sde": "DDPG is deterministic",
 }
-_POLICY_KWARGS = (
-    "net_arch",
-    "activation_fn",
-    "n_critics",
-    "optimizer_class",
-    "optimizer_kwargs",
-    "share_features_extractor",
-    "actor_keys",
-    "critic_keys",
-)
 _OPTIMIZERS = ("Adam", "AdamW")
-_MODEL_KEYS = tuple(k for k in MODEL_KEYS if k != "device")
 
 
 def _unknown(key: str, allowed: Sequence[str], where: str) -> ConfigError:
@@ -111,27 +120,6 @@ def _unknown(key: str, allowed: Sequence[str], where: str) -> ConfigError:
     close = difflib.get_close_matches(key, list(allowed), n=1)
     hint = f" (did you mean '{close[0]}'?)" if close else ""
     return ConfigError(f"{where} key '{key}': unknown{hint}; allowed: {', '.join(allowed)}")
-
-
-def _int(value: Any, key: str, low: int, what: str = "") -> int:
-    if isinstance(value, float) and value.is_integer():
-        value = int(value)
-    if not isinstance(value, int) or isinstance(value, bool) or value < low:
-        raise ConfigError(f"hyperparameter '{key}': must be an integer >= {low}{what}, got {value!r}")
-    return value
-
-
-def _float(value: Any, key: str, low: float, high: float, closed_low: bool = True) -> float:
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    if ok:
-        value = float(value)
-        ok = math.isfinite(value) and (value >= low if closed_low else value > low) and value <= high
-    if not ok:
-        bracket = "[" if closed_low else "("
-        raise ConfigError(
-            f"hyperparameter '{key}': must be a number in {bracket}{low}, {high}], got {value!r}"
-        )
-    return float(value)
 
 
 def _device(value: Any) -> str:
@@ -143,22 +131,28 @@ def _device(value: Any) -> str:
     return value
 
 
-def _bool(value: Any, key: str) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(f"hyperparameter '{key}': must be true or false, got {value!r}")
-    return value
+def _linear(value: Any, handler: ValidatorFunctionWrapHandler, info: ValidationInfo) -> Any:
+    """rl-zoo's ``lin_<rate>``: a rate falling linearly to 0 over the training; else a number."""
+    if not (isinstance(value, str) and value.startswith("lin_")):
+        return handler(value)
+    try:
+        start = float(value[4:])
+    except ValueError:
+        start = float("nan")
+    if not (math.isfinite(start) and start > 0):
+        raise ConfigError(
+            f"hyperparameter '{info.field_name}': 'lin_<rate>' needs a positive rate, got {value!r}"
+        )
+    return LinearSchedule(start, 0.0, 1.0)
 
 
-def _schedule(value: Any, key: str) -> float | LinearSchedule:
-    if isinstance(value, str) and value.startswith("lin_"):
-        try:
-            start = float(value[4:])
-        except ValueError:
-            start = float("nan")
-        if not (math.isfinite(start) and start > 0):
-            raise ConfigError(f"hyperparameter '{key}': 'lin_<rate>' needs a positive rate, got {value!r}")
-        return LinearSchedule(start, 0.0, 1.0)
-    return _float(value, key, 0.0, 10.0, closed_low=False)
+def _one_of(choices: Collection[str]) -> AfterValidator:
+    def check(value: str) -> str:
+        if value not in choices:
+            raise ValueError(value)  # the key's Allowed says what is
+        return value
+
+    return AfterValidator(check)
 
 
 def _net_arch(value: Any) -> list[int] | dict[str, list[int]]:
@@ -187,9 +181,37 @@ def _activation(value: Any) -> type:
         for candidate, cls in ACTIVATIONS.items():
             if candidate.lower() == name.lower():
                 return cls
-    raise ConfigError(
-        f"hyperparameter 'policy_kwargs.activation_fn': must be one of {sorted(ACTIVATIONS)}, got {value!r}"
-    )
+    raise ValueError(value)  # the key's Allowed says what is
+
+
+def _optimizer(value: Any) -> type:
+    if value not in _OPTIMIZERS:
+        raise ValueError(value)  # the key's Allowed says what is
+    optimizer: type = getattr(th.optim, value)
+    return optimizer
+
+
+def _plain_values(value: Any) -> dict[str, Any]:
+    if not isinstance(value, Mapping) or not all(
+        isinstance(x, bool | int | float | str | type(None)) for x in value.values()
+    ):
+        raise ConfigError(
+            "hyperparameter 'policy_kwargs.optimizer_kwargs': must be a mapping of plain values, "
+            f"got {value!r}"
+        )
+    return dict(value)
+
+
+def _train_freq_form(value: Any) -> Any:
+    if isinstance(value, list | tuple) and not (len(value) == 2 and value[1] in ("step", "episode")):
+        raise ConfigError(
+            f"hyperparameter 'train_freq': must be an integer or [n, step|episode], got {value!r}"
+        )
+    return value
+
+
+def _train_freq_shape(value: Any) -> str:
+    return "pair" if isinstance(value, list | tuple) else "n"
 
 
 #: Module prefixes rl-zoo3's ``policy_kwargs`` strings name classes under.
@@ -242,60 +264,129 @@ def policy_kwargs_string(text: str) -> dict[str, Any]:
     return out
 
 
+def _policy_kwargs_mapping(value: Any) -> Any:
+    return policy_kwargs_string(value) if isinstance(value, str) else value
+
+
+# -- the keys of an entry, as pydantic validates them -------------------------------------------
+#: An integer >= 1, >= 0.
+Count = Annotated[Integer, Allowed(ge=1, noun="an integer")]
+Steps = Annotated[Integer, Allowed(ge=0, noun="an integer")]
+#: A learning rate: a number in (0, 10], or ``lin_<rate>`` (which becomes a ``LinearSchedule``).
+Rate = Annotated[Number, Allowed(gt=0.0, le=10.0, noun="a number"), WrapValidator(_linear)]
+#: A noise scale or a loss weight.
+Scale = Annotated[Number, Allowed(ge=0.0, le=10.0, noun="a number")]
+Fraction = Annotated[Number, Allowed(ge=0.0, le=1.0, noun="a number")]
+Weight = Annotated[Number, Allowed(ge=0.0, le=1e6, noun="a number")]
+Keys = Annotated[list[Text], Strict(), Allowed(text="a list of keys")]
+
+
+@with_config(CONFIG)
+class _PolicyKwargs(TypedDict, total=False):
+    """``policy_kwargs``; names become the classes they name."""
+
+    net_arch: Annotated[list[int] | dict[str, list[int]], PlainValidator(_net_arch)]
+    activation_fn: Annotated[type, PlainValidator(_activation), Allowed(text=f"one of {sorted(ACTIVATIONS)}")]
+    n_critics: Count
+    optimizer_class: Annotated[type, PlainValidator(_optimizer), Allowed(text=f"one of {_OPTIMIZERS}")]
+    optimizer_kwargs: Annotated[dict[str, Any], PlainValidator(_plain_values)]
+    share_features_extractor: Flag
+    actor_keys: Keys
+    critic_keys: Keys
+
+
+@with_config(CONFIG)
+class _AgentKeys(TypedDict, total=False):
+    """The keys of one agent (:data:`AGENT_KEYS`), shared or in its section."""
+
+    policy: Annotated[
+        Text, _one_of(PINNDDPG.policy_aliases), Allowed(text=f"one of {sorted(PINNDDPG.policy_aliases)}")
+    ]
+    learning_rate: Rate
+    actor_learning_rate: Rate | None
+    buffer_size: Count
+    learning_starts: Steps
+    batch_size: Count
+    tau: Annotated[Number, Allowed(gt=0.0, le=1.0, noun="a number")]
+    # 0 is allowed: the upper agent's problem is close to a contextual bandit (docs/learning.md).
+    gamma: Fraction
+    train_freq: Annotated[
+        Annotated[Count, Tag("n")] | Annotated[tuple[Count, Text], Tag("pair")],
+        Discriminator(_train_freq_shape),
+        BeforeValidator(_train_freq_form),
+    ]
+    gradient_steps: Annotated[Integer, Allowed(ge=-1, noun="an integer", unit="(-1: one per step)")]
+    omega_u: Weight
+    omega_f: Weight
+    physics_loss: Annotated[Text, _one_of(PHYSICS_LOSSES), Allowed(text=f"one of {list(PHYSICS_LOSSES)}")]
+    policy_delay: Count
+    target_policy_noise: Scale
+    target_noise_clip: Scale
+    action_l2: Scale
+    flush_denormals: Flag
+    policy_kwargs: Annotated[_PolicyKwargs, BeforeValidator(_policy_kwargs_mapping)]
+    noise_type: (
+        Annotated[Text, _one_of(NOISE_TYPES), Allowed(text=f"one of {list(NOISE_TYPES)} or null")] | None
+    )
+    noise_std: Scale
+
+
+@with_config(CONFIG)
+class _SectionKeys(_AgentKeys, total=False):
+    """The keys of an ``upper:``/``lower:`` section: an agent's, and its problem's."""
+
+    residual: Any  # ResidualSpec.from_mapping checks it, knowing the level
+    soc_shaping: Any  # SocShaping.from_mapping checks it
+
+
+@with_config(CONFIG)
+class _RunKeys(TypedDict, total=False):
+    """The keys of :data:`RUN_KEYS` that hold a value (not a section or the algorithm)."""
+
+    n_timesteps: Count
+    eval_freq: Steps
+    eval_at_start: Flag
+    n_eval_episodes: Count
+    save_freq: Steps
+    save_replay_buffer: Flag
+    keep_checkpoints: Count | None
+    log_interval: Count
+    centralised: Flag
+    device: Annotated[str, PlainValidator(_device)]
+    torch_threads: Count | None
+
+
+@functools.cache
+def _adapter(schema: Any) -> TypeAdapter[Any]:
+    return TypeAdapter(schema)
+
+
+def _validated(schema: Any, data: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """``data`` as ``schema`` validates it; its first problem as one message.
+
+    :param where: what an unknown key at the top is a key of (``config``, ``upper``, ``lower``).
+    """
+    try:
+        return dict(_adapter(schema).validate_python(data))
+    except ValidationError as exc:
+        problem = first_problem(exc, schema, data)
+    if problem.error is not None:
+        raise problem.error from None
+    if problem.kind == "unknown":
+        section, _, key = problem.key.rpartition(".")
+        raise _unknown(key, problem.names, section or where)
+    allowed = problem.allowed.words() if problem.allowed is not None else type_words(problem.annotation)
+    raise ConfigError(f"hyperparameter '{problem.key}': must be {allowed}, got {problem.held!r}")
+
+
 def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     """Check ``policy_kwargs`` (a YAML mapping, or rl-zoo3's string form) and turn names into classes.
 
     :param value: the mapping (or string, :func:`policy_kwargs_string`) from the config.
     :return: keyword arguments for the SB3 policy.
     """
-    if isinstance(value, str):
-        value = policy_kwargs_string(value)
-    if not isinstance(value, Mapping):
-        raise ConfigError(f"hyperparameter 'policy_kwargs': must be a mapping, got {value!r}")
-    import torch as th
-
-    out: dict[str, Any] = {}
-    for key, v in value.items():
-        if key not in _POLICY_KWARGS:
-            raise _unknown(str(key), _POLICY_KWARGS, "policy_kwargs")
-        if key == "net_arch":
-            out[key] = _net_arch(v)
-        elif key == "activation_fn":
-            out[key] = _activation(v)
-        elif key == "n_critics":
-            out[key] = _int(v, "policy_kwargs.n_critics", 1)
-        elif key == "optimizer_class":
-            if v not in _OPTIMIZERS:
-                raise ConfigError(
-                    f"hyperparameter 'policy_kwargs.optimizer_class': must be one of {_OPTIMIZERS}, got {v!r}"
-                )
-            out[key] = getattr(th.optim, v)
-        elif key == "optimizer_kwargs":
-            if not isinstance(v, Mapping) or not all(
-                isinstance(x, bool | int | float | str | type(None)) for x in v.values()
-            ):
-                raise ConfigError(
-                    "hyperparameter 'policy_kwargs.optimizer_kwargs': must be a mapping of plain values, "
-                    f"got {v!r}"
-                )
-            out[key] = dict(v)
-        elif key == "share_features_extractor":
-            out[key] = _bool(v, "policy_kwargs.share_features_extractor")
-        else:
-            if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
-                raise ConfigError(f"hyperparameter 'policy_kwargs.{key}': must be a list of keys, got {v!r}")
-            out[key] = list(v)
-    return out
-
-
-def _train_freq(value: Any) -> int | tuple[int, str]:
-    if isinstance(value, list | tuple) and len(value) == 2 and value[1] in ("step", "episode"):
-        return (_int(value[0], "train_freq", 1), str(value[1]))
-    if isinstance(value, list | tuple):
-        raise ConfigError(
-            f"hyperparameter 'train_freq': must be an integer or [n, step|episode], got {value!r}"
-        )
-    return _int(value, "train_freq", 1)
+    kwargs: dict[str, Any] = _validated(_AgentKeys, {"policy_kwargs": value}, "config")["policy_kwargs"]
+    return kwargs
 
 
 def parse_agent(entry: Mapping[str, Any], where: str, role: str | None = None) -> AgentSettings:
@@ -306,69 +397,20 @@ def parse_agent(entry: Mapping[str, Any], where: str, role: str | None = None) -
     :param where: where they come from, for messages.
     :param role: ``upper`` or ``lower`` when the keys include that agent's section.
     """
-    allowed = (*AGENT_KEYS, *SECTION_KEYS) if role is not None else AGENT_KEYS
-    kwargs: dict[str, Any] = {}
-    for key, v in entry.items():
-        if key not in allowed:
-            raise _unknown(str(key), allowed, where)
-        if key == "policy":
-            if v not in PINNDDPG.policy_aliases:
-                raise ConfigError(
-                    f"hyperparameter 'policy': must be one of {sorted(PINNDDPG.policy_aliases)}, got {v!r}"
-                )
-        elif key == "policy_kwargs":
-            kwargs[key] = parse_policy_kwargs(v)
-        elif key == "learning_rate":
-            kwargs[key] = _schedule(v, key)
-        elif key == "actor_learning_rate":
-            kwargs[key] = None if v is None else _schedule(v, key)
-        elif key in ("buffer_size", "batch_size"):
-            kwargs[key] = _int(v, key, 1)
-        elif key == "learning_starts":
-            kwargs[key] = _int(v, key, 0)
-        elif key == "gradient_steps":
-            kwargs[key] = _int(v, key, -1, " (-1: one per step)")
-        elif key == "train_freq":
-            kwargs[key] = _train_freq(v)
-        elif key == "tau":
-            kwargs[key] = _float(v, key, 0.0, 1.0, closed_low=False)
-        elif key == "gamma":
-            # 0 is allowed: the upper agent's problem is close to a contextual bandit (docs/learning.md).
-            kwargs[key] = _float(v, key, 0.0, 1.0)
-        elif key == "physics_loss":
-            if v not in PHYSICS_LOSSES:
-                raise ConfigError(
-                    f"hyperparameter 'physics_loss': must be one of {list(PHYSICS_LOSSES)}, got {v!r}"
-                )
-            kwargs[key] = v
-        elif key == "policy_delay":
-            kwargs[key] = _int(v, key, 1)
-        elif key in ("target_policy_noise", "target_noise_clip", "action_l2"):
-            kwargs[key] = _float(v, key, 0.0, 10.0)
-        elif key in ("omega_u", "omega_f"):
-            kwargs[key] = _float(v, key, 0.0, 1e6)
-        elif key == "flush_denormals":
-            kwargs[key] = _bool(v, key)
-        elif key == "noise_type":
-            if v is not None and v not in NOISE_TYPES:
-                raise ConfigError(
-                    f"hyperparameter 'noise_type': must be one of {list(NOISE_TYPES)} or null, got {v!r}"
-                )
-        elif key == "noise_std":
-            _float(v, key, 0.0, 10.0)
+    keys = _validated(_AgentKeys if role is None else _SectionKeys, entry, where)
     extra: dict[str, Any] = {}
     if role is not None:
-        extra["residual"] = ResidualSpec.from_mapping(entry.get("residual"), role, f"{role}.residual")
-        extra["soc_shaping"] = SocShaping.from_mapping(entry.get("soc_shaping"), f"{role}.soc_shaping")
+        extra["residual"] = ResidualSpec.from_mapping(keys.get("residual"), role, f"{role}.residual")
+        extra["soc_shaping"] = SocShaping.from_mapping(keys.get("soc_shaping"), f"{role}.soc_shaping")
         if role == "upper" and extra["soc_shaping"].active:
             raise ConfigError(
                 "upper.soc_shaping: the state-of-charge shaping is the battery agent's (lower:)"
             )
     return AgentSettings(
-        policy=entry.get("policy", "MlpPolicy"),
-        model_kwargs=kwargs,
-        noise_type=entry.get("noise_type"),
-        noise_std=float(entry.get("noise_std", 0.0)),
+        policy=keys.get("policy", "MlpPolicy"),
+        model_kwargs={k: v for k, v in keys.items() if k in MODEL_KEYS},
+        noise_type=keys.get("noise_type"),
+        noise_std=keys.get("noise_std", 0.0),
         **extra,
     )
 
@@ -575,24 +617,21 @@ def _parse_run(entry: Mapping[str, Any], kind: str, base: Path | None) -> dict[s
         )
     if kind == "joint" and ("upper" in entry or "lower" in entry or "centralised" in entry):
         raise ConfigError("ddpg is one agent: 'upper', 'lower' and 'centralised' belong to ma_ddpg/pama_ddpg")
-    keep = entry.get("keep_checkpoints")
-    threads = entry.get("torch_threads")
+    run = _validated(_RunKeys, {k: v for k, v in entry.items() if k in _RunKeys.__annotations__}, "config")
     return {
-        "torch_threads": None if threads is None else _int(threads, "torch_threads", 1),
-        "n_timesteps": _int(entry.get("n_timesteps", 0), "n_timesteps", 1)
-        if "n_timesteps" in entry
-        else None,
+        "torch_threads": run.get("torch_threads"),
+        "n_timesteps": run.get("n_timesteps"),
         "config": _config_source(env_kwargs.get("config"), base),
         "config_overrides": dict(overrides),
-        "eval_freq": _int(entry.get("eval_freq", 0), "eval_freq", 0),
-        "eval_at_start": _bool(entry.get("eval_at_start", False), "eval_at_start"),
-        "n_eval_episodes": _int(entry.get("n_eval_episodes", 1), "n_eval_episodes", 1),
-        "save_freq": _int(entry.get("save_freq", 0), "save_freq", 0),
-        "save_replay_buffer": _bool(entry.get("save_replay_buffer", False), "save_replay_buffer"),
-        "keep_checkpoints": None if keep is None else _int(keep, "keep_checkpoints", 1),
-        "log_interval": _int(entry.get("log_interval", 1), "log_interval", 1),
-        "centralised": _bool(entry.get("centralised", True), "centralised"),
-        "device": _device(entry.get("device", "cpu")),
+        "eval_freq": run.get("eval_freq", 0),
+        "eval_at_start": run.get("eval_at_start", False),
+        "n_eval_episodes": run.get("n_eval_episodes", 1),
+        "save_freq": run.get("save_freq", 0),
+        "save_replay_buffer": run.get("save_replay_buffer", False),
+        "keep_checkpoints": run.get("keep_checkpoints"),
+        "log_interval": run.get("log_interval", 1),
+        "centralised": run.get("centralised", True),
+        "device": run.get("device", "cpu"),
     }
 
 
