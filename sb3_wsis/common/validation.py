@@ -1,12 +1,11 @@
 """The one validator of user configs: pydantic, with its errors said as the project says them.
 
-The system config (:mod:`sb3_wsis.system.config`) and the experiment configs
-(:mod:`sb3_wsis.training.zoo`) declare their keys as pydantic dataclasses or ``TypedDict`` s
-with the leaf types below; :func:`first_problem` turns pydantic's
-:class:`~pydantic.ValidationError` into the one :class:`Problem` a message is made of, naming
-the dotted key and what is allowed.
+The system config (:mod:`sb3_wsis.system.config`, pydantic dataclasses) and the experiment
+configs (:mod:`sb3_wsis.training.zoo`, ``TypedDict`` classes) declare their keys with the leaf
+types below; :func:`first_problem` turns pydantic's :class:`~pydantic.ValidationError` into the
+one :class:`Problem` a message is made of, naming the dotted key and what is allowed.
 
-Two departures from pydantic's defaults, both kept from the hand-written checks these replace:
+Two departures from pydantic's defaults, both kept from the hand-written checks this replaced:
 
 - each leaf is strict (pydantic's lax mode would read ``"3"`` as 3 and ``true`` as 1), except
   that a whole float is an integer and an integer is a number (YAML writes ``1`` and ``1.0``
@@ -92,10 +91,11 @@ class Problem:
 
     :param key: the dotted key (``battery.e_max``, ``policy_kwargs.n_critics``).
     :param kind: ``unknown`` (a key the mapping does not have), ``type`` (a value of the wrong
-        type, or not one of the choices), ``finite`` (a NaN), ``range`` (outside its bounds) or
-        ``refused`` (a check of the section said why, :attr:`error`).
-    :param value: the value as given that the words are about: the key's where its
-        :class:`Allowed` is the key's, else what pydantic refused (an element of a list).
+        type, or not one of the choices), ``finite`` (NaN or infinite), ``range`` (outside its
+        bounds) or ``refused`` (a check of the section said why, :attr:`error`).
+    :param value: the value as given that a message shows: the one at the level whose
+        :class:`Allowed` gives the words (a whole list for "a list of keys"), else the one
+        pydantic refused (an element of a list).
     :param annotation: the key's type, unions kept (what :func:`type_words` says).
     :param allowed: the innermost :class:`Allowed` on the way to the value, if any.
     :param names: for ``unknown``, the keys the mapping has.
@@ -177,6 +177,9 @@ def type_words(tp: Any) -> str:
     return words.get(tp, getattr(tp, "__name__", str(tp)))
 
 
+_ABSENT = object()
+
+
 def _child(value: Any, step: str | int) -> Any:
     """``value[step]`` of a mapping or a list, :data:`_ABSENT` where there is none."""
     if isinstance(value, Mapping):
@@ -184,9 +187,6 @@ def _child(value: Any, step: str | int) -> Any:
     if isinstance(value, list | tuple) and isinstance(step, int) and 0 <= step < len(value):
         return value[step]
     return _ABSENT
-
-
-_ABSENT = object()
 
 
 def _problem(error: ErrorDetails, root: Any, data: Any) -> Problem:
@@ -237,8 +237,9 @@ def _order(data: Any, prefix: str = "") -> list[str]:
 def first_problem(error: ValidationError, root: Any, data: Mapping[str, Any]) -> Problem:
     """The problem a message reports when several keys are wrong.
 
-    An unknown key or a wrong type comes before a value out of its bounds (as the hand-written
-    checks did: types first, then ranges), each in the order ``data`` gives its keys.
+    An unknown key or a wrong type comes before a value out of its bounds (the system config's
+    hand-written checks went types first, then ranges), each in the order ``data`` gives its
+    keys.
 
     :param error: what pydantic raised.
     :param root: the validated type (a pydantic dataclass or ``TypedDict``).
