@@ -340,3 +340,10 @@ def test_a_malformed_address_is_one_message(capsys: pytest.CaptureFixture[str], 
         main(["reproduce", "--quick", "--out", out, "--executor", "dask", "--address", scheduler_file]) == 2
     )
     assert "not a scheduler file (dask scheduler --scheduler-file writes one)" in capsys.readouterr().err
+    missing = str(tmp_path / "scheduler-7.json")  # a batch job's, asked before its scheduler wrote it
+    assert main(["reproduce", "--quick", "--out", out, "--executor", "dask", "--address", missing]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"error: --address '{missing}': no scheduler file there (yet): dask scheduler --scheduler-file "
+        "writes it once the scheduler listens"
+    )

@@ -226,6 +226,13 @@ def _scheduler_address(given: str) -> str:
     """The scheduler's address: ``given``, or the one in the scheduler file ``given`` names."""
     path = Path(given)
     if not path.is_file():
+        if "://" not in given and (given.endswith(".json") or "/" in given):
+            # A scheduler writes its file once it listens: asked too early (a batch script that
+            # does not wait for it) or a mistyped path, say which rather than "no port number".
+            raise UserError(
+                f"--address '{given}': no scheduler file there (yet): dask scheduler --scheduler-file "
+                "writes it once the scheduler listens"
+            )
         return given
     try:
         return str(json.loads(path.read_text())["address"])
