@@ -28,8 +28,9 @@ pytest.importorskip("distributed")
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "netns_cluster.sh"
 HEAD, WORKERS, SUBMIT = 1, (2, 3), 4
 SCHEDULER = "tcp://10.212.0.1:8786"
-#: The scheduler gives up on a silent host after this (5 minutes by default; 5 s is its floor
-#: with few workers), and on connecting to the lost host's nanny to restart it (30 s).
+#: A lost host is dropped when its heartbeats stop for worker-ttl (5 minutes by default; 5 s is
+#: its floor with few workers) or its connections' TCP keepalive gives up (comm.timeouts.tcp,
+#: 30 s), then after trying its nanny for the connect timeout (30 s): shortened, for a short test.
 QUICK_LOSS = {
     "DASK_DISTRIBUTED__SCHEDULER__WORKER_TTL": "5s",
     "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "5s",
