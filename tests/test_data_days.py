@@ -155,6 +155,35 @@ def test_wind_day_checks_its_arrays():
         WindDay("x", None, np.ones(5), np.ones(4), None, "test")
 
 
+def test_a_window_is_the_same_day_cut_and_prices_fill_in_the_constant():
+    speed, direction, price = np.arange(10.0), np.full(10, 270.0), np.arange(10.0) + 100
+    day = WindDay("d", D(2016, 3, 18), speed, direction, None, "test")
+    part = day.window(7, 5)  # cut at the day's end
+    assert (part.name, part.date, part.source, len(part)) == ("d", D(2016, 3, 18), "test", 3)
+    np.testing.assert_array_equal(part.speed, speed[7:])
+    assert part.price is None and not part.speed.flags.writeable
+    np.testing.assert_array_equal(part.prices(300.0), [300.0] * 3)
+    assert day.window() is day and day.window(0, 10) is day
+    priced = day.replace(price=price)
+    np.testing.assert_array_equal(priced.window(2, 3).prices(300.0), price[2:5])
+    with pytest.raises(DataError, match="day 'd': no minutes left after start minute 10"):
+        day.window(10)
+
+
+def test_the_deprecated_series_and_to_series_build_wind_days():
+    from sb3_wsis.envs.days import to_series
+    from sb3_wsis.system import WindSeries, preset
+
+    with pytest.deprecated_call():
+        series = WindSeries(np.ones(9), np.full(9, 270.0), np.full(9, 50.0), name="s")
+    assert isinstance(series, WindDay) and (series.name, len(series)) == ("s", 9)
+    np.testing.assert_array_equal(series.window(6).prices(300.0), [50.0] * 3)
+    config = preset("seed").replace(**{"episode.minutes": 5})
+    with pytest.deprecated_call():
+        episode = to_series(series, config, start=1)
+    assert type(episode) is WindDay and len(episode) == 5
+
+
 # --- per-day seeds ------------------------------------------------------------------------------
 
 

@@ -192,13 +192,14 @@ def test_battery_revenue_drops_only_the_farm_revenue() -> None:
 
 
 def test_wake_advection_delay_reaches_downstream_later() -> None:
-    from sb3_wsis.system.plant import Plant, WindSeries
+    from sb3_wsis.data.days import WindDay
+    from sb3_wsis.system.plant import Plant
 
     cfg = preset("seed").replace(**{"wake.advection_delay": True, "episode.minutes": 10})
     # 500 m at 4.17 m/s is two minutes (x / U = 120 s): turbine 1 sees a change at turbine 0
     # two minutes after it, turbine 2 (1000 m) four minutes after it.
     n = 10
-    series = WindSeries(np.full(n, 500 / 120), np.full(n, 270.0), np.full(n, 300.0))
+    series = WindDay("steady", None, np.full(n, 500 / 120), np.full(n, 270.0), np.full(n, 300.0), "test")
     plant = Plant(cfg)
     plant.reset(series)  # greedy 1/3 everywhere, steady
     speeds = [plant.step(0.0)["turbine_speed"].copy()]

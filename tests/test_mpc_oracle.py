@@ -25,7 +25,7 @@ from sb3_wsis.controllers.oracle import OracleLower
 from sb3_wsis.controllers.registry import controller_names, make_team
 from sb3_wsis.controllers.wake_steering import WakeSteeringUpper
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.days import DaySource, to_series
+from sb3_wsis.envs.days import DaySource
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.evaluation.runner import EpisodeResult, play_day
 from sb3_wsis.physics.grid import VO_TOLERANCE
@@ -102,7 +102,7 @@ def test_planned_farm_power_is_the_plants() -> None:
     config = REALISTIC.replace(**{"episode.minutes": 300})
     day = evaluation_days()["high"]
     result = play_day(config, day, make_team("no-battery-wake", config))
-    farm = planned_farm_power(config, to_series(day, config), WakeSteeringUpper())
+    farm = planned_farm_power(config, day.window(0, config.episode.minutes), WakeSteeringUpper())
     np.testing.assert_array_equal(result.frame["P_W"].to_numpy(), farm.p_wind)
     alpha = result.frame[[f"alpha_command_{i}" for i in range(config.n_turbines)]].to_numpy()
     np.testing.assert_array_equal(alpha, farm.commands)
@@ -153,7 +153,8 @@ def test_the_mean_reverting_forecast_is_the_ar1_conditional_mean() -> None:
 
     config = REALISTIC.replace(**{"episode.minutes": 60})
     d = window(evaluation_days()["moderate-1"], 600, 60)
-    series = to_series(d, config)
+    series = d.window(0, config.episode.minutes)
+    price = series.prices(config.grid.price)
     context = EpisodeContext(config=config, series=series)
     scales = ObservationScales.from_config(config)
     revert, persist, one = MeanRevertingForecast(window=10), PersistenceForecast(), MeanRevertingForecast(1)
@@ -162,7 +163,7 @@ def test_the_mean_reverting_forecast_is_the_ar1_conditional_mean() -> None:
     speeds = []
     for t in range(12):
         # A lower observation with the true wind of minute t (its farm power is not read here).
-        obs = scales.lower(series.speed[t], series.direction[t], series.price[t], 10.0, 10.0, 0.5)
+        obs = scales.lower(series.speed[t], series.direction[t], price[t], 10.0, 10.0, 0.5)
         state = scales.decode_lower(obs)
         speeds.append(state.wind_speed)
         got, same, window1 = (f.predict(t, 8, obs, state) for f in (revert, persist, one))

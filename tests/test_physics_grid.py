@@ -8,9 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sb3_wsis.data.days import WindDay
 from sb3_wsis.physics.grid import fluctuation, fluctuations, grid_power, violation_penalty
 from sb3_wsis.system.config import preset
-from sb3_wsis.system.plant import Plant, WindSeries
+from sb3_wsis.system.plant import Plant
 
 POWER = st.floats(-50.0, 50.0, allow_nan=False)
 
@@ -36,7 +37,7 @@ def test_the_series_fluctuations_are_the_minutes_ones(p_grid: list[float], initi
 def test_the_plant_records_eqs_17_18_and_23_24() -> None:
     cfg = preset("seed").replace(**{"episode.minutes": 30})
     rng = np.random.default_rng(0)
-    series = WindSeries(rng.uniform(6, 14, 30), np.full(30, 270.0), np.full(30, 300.0))
+    series = WindDay("random", None, rng.uniform(6, 14, 30), np.full(30, 270.0), np.full(30, 300.0), "test")
     plant = Plant(cfg)
     plant.reset(series)
     prev = plant.p_grid_prev

@@ -23,11 +23,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sb3_wsis.data.days import WindDay
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.farm import Farm
 from sb3_wsis.system import engines
 from sb3_wsis.system.config import PlantConfig, WSISConfig, dump_config, load_config, preset
-from sb3_wsis.system.plant import Plant, WindSeries, build_farm, planning_farm, turbine_model
+from sb3_wsis.system.plant import Plant, build_farm, planning_farm, turbine_model
 
 HAVE_PYWAKE = engines.pywake_available()
 needs_pywake = pytest.mark.skipif(not HAVE_PYWAKE, reason="needs the hifi extra (py_wake)")
@@ -130,9 +131,7 @@ def farms(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, float]:
     return np.round(pts[:, 0], 6), np.round(pts[:, 1], 6), direction
 
 
-def play_plant(
-    config: WSISConfig, series: WindSeries, alphas: np.ndarray, hold: int
-) -> dict[str, np.ndarray]:
+def play_plant(config: WSISConfig, series: WindDay, alphas: np.ndarray, hold: int) -> dict[str, np.ndarray]:
     """P_W and per-turbine speeds and powers, with ``alphas[k]`` held from minute ``k * hold``."""
     plant = Plant(config)
     plant.reset(series)
@@ -209,7 +208,7 @@ def test_pywake_plant_equals_a_direct_pywake_call(farm: tuple, data: st.DataObje
     raw = data.draw(st.lists(st.floats(0.0, 0.5), min_size=n * minutes // hold, max_size=n * minutes // hold))
     alphas = np.array(raw).reshape(minutes // hold, n)
     config = layout_config(x, y, engine="pywake")
-    series = WindSeries(speed, directions, np.full(minutes, 300.0))
+    series = WindDay("random", None, speed, directions, np.full(minutes, 300.0), "test")
     got = play_plant(config, series, alphas, hold)
     per_minute = np.repeat(alphas, hold, axis=0)
     ws, power = direct_pywake(config, speed, directions, per_minute)
@@ -222,7 +221,8 @@ def test_pywake_plant_equals_a_direct_pywake_call(farm: tuple, data: st.DataObje
 def test_memo_reuses_blocks_without_changing_them() -> None:
     config = preset("realistic-hifi").replace(**{"plant.ambient_ti": 0.0837})  # a farm of its own
     rng = np.random.default_rng(3)
-    series = WindSeries(rng.uniform(4, 20, 300), rng.uniform(195, 215, 300), np.full(300, 300.0))
+    speed, direction = rng.uniform(4, 20, 300), rng.uniform(195, 215, 300)
+    series = WindDay("random", None, speed, direction, np.full(300, 300.0), "test")
     alphas = np.array([[0.33] * 6, [0.2] * 6, [0.33] * 6, [0.25] * 6])[rng.integers(0, 4, 60)]
     first = play_plant(config, series, alphas, 5)
     memo = build_farm(config).memo  # type: ignore[attr-defined]
@@ -255,7 +255,7 @@ def test_pywake_jensen_agrees_with_our_jensen(
     ours = layout_config(x, y).replace(**wake)
     theirs = layout_config(x, y, engine="pywake", deficit="jensen").replace(**wake)
     # Bin centres: our Jensen rounds directions to whole degrees, PyWake does not.
-    series = WindSeries(speed, np.full(minutes, direction), np.full(minutes, 300.0))
+    series = WindDay("random", None, speed, np.full(minutes, direction), np.full(minutes, 300.0), "test")
     a = play_plant(ours, series, alphas, 5)
     b = play_plant(theirs, series, alphas, 5)
     # Two codes' own formulas for the same top-hat wake and overlap: they agree to the last
@@ -271,7 +271,7 @@ def test_a_test_day_on_the_pywake_plant() -> None:
     from sb3_wsis.controllers.forecast import make_forecast
     from sb3_wsis.controllers.registry import make_team
     from sb3_wsis.controllers.wake_steering import uncapped_farm
-    from sb3_wsis.envs.days import DaySource, to_series
+    from sb3_wsis.envs.days import DaySource
     from sb3_wsis.evaluation.runner import play_day
 
     hifi, jensen = preset("realistic-hifi"), preset("realistic")
@@ -281,7 +281,7 @@ def test_a_test_day_on_the_pywake_plant() -> None:
     assert len(frame) == 1440
     assert all(np.isfinite(v) for v in result.metrics.values())
     # The records are the engine's farm at the commanded inductions.
-    series = to_series(day, hifi)
+    series = day.window(0, hifi.episode.minutes)
     cmd = frame[[f"alpha_command_{i}" for i in range(6)]].to_numpy()
     expected = build_farm(hifi).evaluate(series.speed, series.direction, cmd).total
     np.testing.assert_allclose(frame["P_W"], expected, rtol=1e-9)

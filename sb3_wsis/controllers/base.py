@@ -22,8 +22,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from sb3_wsis.data.days import WindDay
 from sb3_wsis.system.config import WSISConfig
-from sb3_wsis.system.plant import WindSeries, turbine_model
+from sb3_wsis.system.plant import turbine_model
 from sb3_wsis.system.spaces import ActionScaling
 
 Level = Literal["upper", "lower", "joint"]
@@ -39,12 +40,14 @@ class EpisodeContext:
     """What a controller learns at the start of an episode.
 
     :param config: the system config.
-    :param series: the episode's one-minute inputs (true wind and price).
+    :param series: the episode's one-minute inputs (true wind and price): the window of the day
+        the plant plays (a day without a price of its own sells at the config's ``grid.price``,
+        :meth:`~sb3_wsis.data.days.WindDay.prices`).
     :param day: the day's name.
     """
 
     config: WSISConfig
-    series: WindSeries
+    series: WindDay
     day: str = ""
 
 

@@ -39,10 +39,11 @@ from numpy.typing import NDArray
 from scipy.signal import lfilter
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
+from sb3_wsis.data.days import WindDay
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.turbine import clip_induction
 from sb3_wsis.system.config import WSISConfig
-from sb3_wsis.system.plant import Plant, WindSeries, planning_farm
+from sb3_wsis.system.plant import Plant, planning_farm
 from sb3_wsis.system.spaces import ActionScaling, LowerState, ObservationScales
 
 ForecastKind = Literal["persistence", "mean-reverting", "noisy", "perfect"]
@@ -65,17 +66,23 @@ class FarmPlan:
     p_grid_initial: float
 
 
-def upper_observations(series: WindSeries, scales: ObservationScales) -> NDArray[np.float32]:
+def upper_observations(
+    series: WindDay, scales: ObservationScales, default_price: float
+) -> NDArray[np.float32]:
     """The upper observations ``[U, phi, Pr]`` of every minute, exactly as the environments build them.
 
     Same float64 arithmetic then float32 rounding as
     :meth:`~sb3_wsis.envs.base.WSISEnv.upper_observation`, so an upper controller decides on
     bit-identical inputs.
+
+    :param series: the episode's one-minute inputs.
+    :param scales: the observation scales.
+    :param default_price: the price of a series without its own (the config's ``grid.price``).
     """
-    return scales.upper_many(series.speed, series.direction, series.price)
+    return scales.upper_many(series.speed, series.direction, series.prices(default_price))
 
 
-def planned_farm_power(config: WSISConfig, series: WindSeries, upper: BaseController) -> FarmPlan:
+def planned_farm_power(config: WSISConfig, series: WindDay, upper: BaseController) -> FarmPlan:
     """Farm power of every minute of ``series`` when ``upper`` commands the inductions.
 
     ``upper`` decides at minutes ``0, f, 2f, ...`` (Eq. 21) on the upper observation of that
@@ -92,7 +99,7 @@ def planned_farm_power(config: WSISConfig, series: WindSeries, upper: BaseContro
     model = copy.deepcopy(upper)
     model.reset(EpisodeContext(config=config, series=series))
     scaling = ActionScaling.from_config(config)
-    obs = upper_observations(series, ObservationScales.from_config(config))
+    obs = upper_observations(series, ObservationScales.from_config(config), config.grid.price)
     plant = Plant(config)
     plant.reset(series)
     n_t, f = len(series), config.episode.f
@@ -253,6 +260,8 @@ class _SeriesForecast(Forecast):
     def reset(self, context: EpisodeContext, upper: BaseController) -> None:
         super().reset(context, upper)
         self.plan = planned_farm_power(context.config, context.series, upper)
+        #: The episode's true price of every minute ($/MWh).
+        self.true_price = context.series.prices(context.config.grid.price)
         #: Whether each of the last two powers read was the measurement (not the exact value).
         self._measured = (False, False)
 
@@ -284,7 +293,7 @@ class PerfectForecast(_SeriesForecast):
         return out
 
     def price(self, t: int, horizon: int, state: LowerState) -> NDArray[np.float64]:
-        return np.asarray(self.series.price[t : t + horizon], dtype=np.float64)
+        return np.asarray(self.true_price[t : t + horizon], dtype=np.float64)
 
 
 class NoisyForecast(_SeriesForecast):
@@ -331,7 +340,7 @@ class NoisyForecast(_SeriesForecast):
         return out
 
     def price(self, t: int, horizon: int, state: LowerState) -> NDArray[np.float64]:
-        return np.asarray(self.series.price[t : t + horizon], dtype=np.float64)
+        return np.asarray(self.true_price[t : t + horizon], dtype=np.float64)
 
 
 def make_forecast(

@@ -86,7 +86,12 @@ class OracleLower(BaseController):
         e0 = config.battery.e_initial
         terminal = Terminal("at-least", e0) if self.terminal == "at-least" else Terminal("free")
         self.plan = lp.solve(
-            p_wind, context.series.price, e0, self.farm_plan.p_grid_initial, terminal, self.vo_weight
+            p_wind,
+            context.series.prices(config.grid.price),
+            e0,
+            self.farm_plan.p_grid_initial,
+            terminal,
+            self.vo_weight,
         )
         self._scales = ObservationScales.from_config(config)
         self._warned = False

@@ -27,13 +27,14 @@ import datetime as dt
 import functools
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
-from typing import Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 
 from sb3_wsis.data.cleaning import CleanedRecord, clean_record
 from sb3_wsis.data.record import MET_MAST_SOURCE, cached_cleaned_met_mast
@@ -55,9 +56,13 @@ _ISO_DATE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
 
 @dataclass(frozen=True, eq=False)
 class WindDay:
-    """One day (or any stretch) of one-minute wind.
+    """One day (or any stretch) of one-minute wind: the one type from the record to the plant.
 
-    The arrays are stored as read-only copies.
+    :func:`build_day` and :func:`resolve_days` make it from a record, an environment plays it
+    (:class:`~sb3_wsis.envs.days.DaySource`), an episode is a :meth:`window` of it, and the
+    plant and the controllers read that window (:class:`~sb3_wsis.system.plant.Plant`,
+    :class:`~sb3_wsis.controllers.base.EpisodeContext`). The arrays are stored as read-only
+    float64 copies.
 
     :param name: how the day is called (``low``, ``2016-05-01``, ...)
     :param date: calendar day, ``None`` for a synthetic sequence
@@ -65,15 +70,15 @@ class WindDay:
     :param direction: one-minute mean direction, degrees in [0, 360) (NaN throughout when the
         source has no direction)
     :param price: electricity price of each minute, $/MWh, from a user's CSV; ``None`` when the
-        source has none (the config's constant price applies)
+        source has none (the config's constant price applies: :meth:`prices`)
     :param source: where the wind comes from and how it was synthesised
     """
 
     name: str
     date: dt.date | None
-    speed: np.ndarray
-    direction: np.ndarray
-    price: np.ndarray | None
+    speed: NDArray[np.float64]
+    direction: NDArray[np.float64]
+    price: NDArray[np.float64] | None
     source: str
 
     def __post_init__(self) -> None:
@@ -91,6 +96,42 @@ class WindDay:
     def n_minutes(self) -> int:
         """Number of minutes in the day."""
         return int(self.speed.size)
+
+    def __len__(self) -> int:
+        return self.n_minutes
+
+    def prices(self, default: float) -> NDArray[np.float64]:
+        """The price of every minute ($/MWh): the day's own, else ``default`` throughout.
+
+        :param default: the constant price of a day without one (the config's ``grid.price``)
+        """
+        return self.price if self.price is not None else np.full(self.n_minutes, float(default))
+
+    def window(self, start: int = 0, minutes: int | None = None) -> WindDay:
+        """The minutes ``start .. start + minutes - 1`` of the day (an episode), cut at its end.
+
+        The window keeps the day's name, date and source; the whole day is the day itself.
+
+        :param start: first minute
+        :param minutes: length (default: to the day's end)
+        :raises DataError: no minute is left after ``start``
+        """
+        stop = self.n_minutes if minutes is None else min(start + minutes, self.n_minutes)
+        if stop <= start:
+            raise DataError(f"day '{self.name}': no minutes left after start minute {start}")
+        if start == 0 and stop == self.n_minutes:
+            return self
+        return self.replace(
+            speed=self.speed[start:stop],
+            direction=self.direction[start:stop],
+            price=None if self.price is None else self.price[start:stop],
+        )
+
+    def replace(self, **changes: Any) -> WindDay:
+        """A :class:`WindDay` with some fields changed (:func:`dataclasses.replace`, always of
+        this class: a subclass's own constructor may take other arguments)."""
+        values = {f.name: getattr(self, f.name) for f in fields(WindDay)}
+        return WindDay(**{**values, **changes})
 
 
 @dataclass(frozen=True)

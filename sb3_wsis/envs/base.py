@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
 from sb3_wsis.data.days import WindDay
-from sb3_wsis.envs.days import DaySource, to_series
+from sb3_wsis.envs.days import DaySource
 from sb3_wsis.envs.rendering import render_frame
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.rewards import LowerRevenue, lower_reward, upper_reward
@@ -189,7 +189,7 @@ class WSISEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """
         super().reset(seed=seed)
         day, start = self.days.draw(self.np_random, options)
-        series = to_series(day, self.config, start)
+        series = day.window(start, self.config.episode.minutes)
         self.context = EpisodeContext(config=self.config, series=series, day=day.name)
         self.plant.reset(series)
         self._last_record, self._grid_power = None, []

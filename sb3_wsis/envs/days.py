@@ -1,16 +1,18 @@
-"""Which days an environment plays, and how a day becomes an episode's one-minute series.
+"""Which days an environment plays.
 
 A :class:`DaySource` is either the training pool (every episode draws a day and fresh
 turbulence from the environment's generator: the same seed gives the same episodes) or a fixed
 list of days (validation, test, named dates or a user's CSV), each synthesised once with a
 turbulence seed derived from the config's ``data.seed`` and the date, so that every controller
-sees the very same test day.
+sees the very same test day. Either way a day is a :class:`~sb3_wsis.data.days.WindDay`, and an
+episode on it is its :meth:`~sb3_wsis.data.days.WindDay.window` from the start minute: the very
+object the plant and the controllers read.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -18,35 +20,30 @@ import numpy as np
 from sb3_wsis.data.days import WindDay, build_day, catalog_of, resolve_days
 from sb3_wsis.errors import DataError
 from sb3_wsis.system.config import WSISConfig
-from sb3_wsis.system.plant import WindSeries
 
 
 def apply_data_rules(day: WindDay, config: WSISConfig) -> WindDay:
     """The config's direction rule: the seed keeps the direction fixed along the row."""
     if config.data.direction == "fixed":
-        return replace(day, direction=np.full(day.n_minutes, config.data.fixed_direction))
+        return day.replace(direction=np.full(day.n_minutes, config.data.fixed_direction))
     return day
 
 
-def to_series(day: WindDay, config: WSISConfig, start: int = 0, minutes: int | None = None) -> WindSeries:
-    """The one-minute inputs of an episode on ``day`` from minute ``start``.
+def to_series(day: WindDay, config: WSISConfig, start: int = 0, minutes: int | None = None) -> WindDay:
+    """Deprecated: ``day.window(start, minutes or config.episode.minutes)``
+    (:meth:`~sb3_wsis.data.days.WindDay.window`), the episode the plant reads.
 
     :param day: the day (already under :func:`apply_data_rules`).
-    :param config: the config (price when the day has none).
+    :param config: the config (the episode's length).
     :param start: first minute of the episode.
     :param minutes: episode length (default the config's, capped by the day's end).
     """
-    n = config.episode.minutes if minutes is None else minutes
-    stop = min(start + n, day.n_minutes)
-    if stop <= start:
-        raise DataError(f"day '{day.name}': no minutes left after start minute {start}")
-    price = day.price if day.price is not None else np.full(day.n_minutes, config.grid.price)
-    return WindSeries(
-        speed=np.asarray(day.speed[start:stop], dtype=np.float64),
-        direction=np.asarray(day.direction[start:stop], dtype=np.float64),
-        price=np.asarray(price[start:stop], dtype=np.float64),
-        name=day.name,
+    warnings.warn(
+        "to_series(day, config, start) is deprecated: use day.window(start, config.episode.minutes)",
+        DeprecationWarning,
+        stacklevel=2,
     )
+    return day.window(start, config.episode.minutes if minutes is None else minutes)
 
 
 class DaySource:

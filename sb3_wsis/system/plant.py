@@ -26,12 +26,13 @@ blocks are reused whenever the series and the held inductions repeat.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import warnings
 from typing import TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sb3_wsis.data.days import WindDay
 from sb3_wsis.errors import ActionError
 from sb3_wsis.physics.battery import DT_HOURS, Battery
 from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
@@ -109,9 +110,12 @@ RECORD_KEYS: tuple[str, ...] = tuple(MinuteRecord.__annotations__)
 PER_TURBINE_KEYS = ("alpha", "turbine_speed", "turbine_power", "alpha_command")
 
 
-@dataclass(frozen=True)
-class WindSeries:
-    """One-minute inputs of an episode.
+class WindSeries(WindDay):
+    """Deprecated: an episode's inputs are a :class:`~sb3_wsis.data.days.WindDay` (usually a
+    :meth:`~sb3_wsis.data.days.WindDay.window` of the day an environment plays).
+
+    ``WindSeries(speed, direction, price, name)`` still builds that day (no date, source
+    ``"WindSeries"``) and warns.
 
     :param speed: free-stream speed U_inf (m/s) per minute.
     :param direction: wind direction (deg) per minute.
@@ -119,17 +123,15 @@ class WindSeries:
     :param name: label of the series (the day's name).
     """
 
-    speed: NDArray[np.float64]
-    direction: NDArray[np.float64]
-    price: NDArray[np.float64]
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        if not (len(self.speed) == len(self.direction) == len(self.price)):
-            raise ValueError("speed, direction and price must have the same length")
-
-    def __len__(self) -> int:
-        return len(self.speed)
+    def __init__(self, speed: ArrayLike, direction: ArrayLike, price: ArrayLike, name: str = "") -> None:
+        warnings.warn(
+            "WindSeries is deprecated: build a sb3_wsis.data.days.WindDay(name, date, speed, direction, "
+            "price, source), the one day type the plant reads",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        arrays = (np.asarray(speed), np.asarray(direction), np.asarray(price))
+        super().__init__(name, None, *arrays, "WindSeries")
 
 
 def turbine_model(config: WSISConfig) -> TurbineModel:
@@ -216,18 +218,20 @@ class Plant:
         # Engines with a fixed cost per call (PyWake) evaluate ahead and reuse blocks.
         self._memo = getattr(self.farm, "memo", None)
         self._series_key = b""
-        self.series: WindSeries | None = None
+        self.series: WindDay | None = None
 
     # -- episode --------------------------------------------------------------------------------
     def reset(
         self,
-        series: WindSeries,
+        series: WindDay,
         alpha: ArrayLike | None = None,
         energy: float | None = None,
     ) -> None:
-        """Start an episode on ``series``.
+        """Start an episode on ``series``, every minute of it.
 
-        :param series: the episode's one-minute wind and price.
+        :param series: the episode's one-minute wind and price (an environment passes the
+            :meth:`~sb3_wsis.data.days.WindDay.window` of its day; a day without a price of its
+            own sells at the config's ``grid.price``).
         :param alpha: initial commanded inductions (default greedy ``cos(yaw)/3``).
         :param energy: initial stored energy (MWh, default the config's ``e_initial``).
         """
@@ -238,7 +242,7 @@ class Plant:
         self._speed = series.speed.tolist()
         self._direction = series.direction.tolist()
         self._wake_direction = self.farm.wake_direction(series.direction).tolist()
-        self._price = series.price.tolist()
+        self._price = series.prices(self.config.grid.price).tolist()
         self.t = 0
         self.energy = float(self.config.battery.e_initial if energy is None else energy)
         self.alpha_command = self.greedy_alpha.copy() if alpha is None else clip_induction(alpha)[0]
