@@ -10,6 +10,7 @@ import pytest
 
 from sb3_wsis.data.days import (
     DayCatalog,
+    Synthesis,
     WindDay,
     build_day,
     catalog,
@@ -239,6 +240,29 @@ def test_resolve_reads_a_config_section():
     with pytest.raises(DataError, match=r"2017-09-01 .* no usable direction"):
         resolve_days("2017-09-01", measured)
     assert np.isnan(resolve_days("2017-09-01", section)[0].direction).all()
+
+
+def test_fixed_and_training_days_are_one_synthesis_of_the_config(cat):
+    from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.system import preset
+
+    config = preset("realistic")
+    synthesis = Synthesis.from_settings(config.data)
+    assert synthesis == Synthesis("mean_preserving", "ar1", 0.43, 0.65, 0, require_direction=True)
+    assert Synthesis.from_settings(config.data, turbulence="none", base_seed=2).seed == 2
+    # A fixed day: the day's own generator, whoever asks.
+    low = resolve_days("low", config.data)[0]
+    np.testing.assert_array_equal(synthesis.day(cat, cat.test_days["low"]).speed, low.speed)
+    # A training day: the same settings, the environment's generator.
+    day, _ = DaySource(config, "train").draw(np.random.default_rng(7))
+    rng = np.random.default_rng(7)
+    date = cat.train_days_with_direction[int(rng.integers(len(cat.train_days_with_direction)))]
+    expected = build_day(
+        cat, date, method="mean_preserving", turbulence="ar1", rng=rng, require_direction=True
+    )
+    assert day.name == date.isoformat()
+    np.testing.assert_array_equal(day.speed, expected.speed)
+    np.testing.assert_array_equal(day.direction, expected.direction)
 
 
 @pytest.mark.parametrize(

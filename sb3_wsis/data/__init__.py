@@ -4,8 +4,10 @@
   ``PROVENANCE.md``); :func:`load_cleaned_met_mast`: the same after :func:`clean_record`.
 - :func:`load_user_csv`: a user's record in the same raw format.
 - :func:`to_minutes`: 10-minute (block) statistics to one-minute wind.
-- :class:`DayCatalog`, :func:`catalog`, :func:`build_day`, :func:`resolve_days`, :func:`day_seed`:
-  the test, validation and training days and their one-minute :class:`WindDay`.
+- :class:`DayCatalog`, :func:`catalog`, :func:`build_day`, :func:`resolve_days`, :func:`day_seed`,
+  :class:`Synthesis`: the test, validation and training days and their one-minute
+  :class:`WindDay`, the one day type from the record to the plant (:class:`CleanedRecord` is the
+  whole cleaned record, at its own interval, that the days are cut from).
 
 ``docs/data.md`` documents the rules and the numbers they give on the shipped record.
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 from sb3_wsis.data.cleaning import CleanedRecord, clean_record
 from sb3_wsis.data.days import (
     DayCatalog,
+    Synthesis,
     WindDay,
     build_day,
     catalog,
@@ -30,6 +33,7 @@ from sb3_wsis.data.user_csv import load_user_csv
 __all__ = [
     "CleanedRecord",
     "DayCatalog",
+    "Synthesis",
     "WindDay",
     "build_day",
     "catalog",

@@ -375,6 +375,101 @@ class SynthesisSettings(Protocol):
     def seed(self) -> int: ...
 
 
+@dataclass(frozen=True)
+class Synthesis:
+    """How the valid days of a record become one-minute wind: the one path of every day an
+    environment plays, fixed (:func:`resolve_days`) or drawn for training
+    (:class:`~sb3_wsis.envs.days.DaySource`).
+
+    Build it from a config section with :meth:`from_settings`.
+
+    :param method: baseline, see :func:`~sb3_wsis.data.synthesis.to_minutes`
+    :param turbulence: ``none`` or ``ar1``
+    :param rho: lag-one-minute autocorrelation of the turbulence
+    :param sigma_ratio: one-minute over block standard deviation
+    :param seed: base of the per-day turbulence seeds (:func:`day_seed`), non-negative
+    :param require_direction: every day must have a valid direction (the measured direction is
+        used)
+    """
+
+    method: Method = "linear"
+    turbulence: Turbulence = "none"
+    rho: float = DEFAULT_RHO
+    sigma_ratio: float = DEFAULT_SIGMA_RATIO
+    seed: int = 0
+    require_direction: bool = False
+
+    @classmethod
+    def from_settings(
+        cls,
+        settings: SynthesisSettings | None = None,
+        *,
+        method: Method | None = None,
+        turbulence: Turbulence | None = None,
+        rho: float | None = None,
+        sigma_ratio: float | None = None,
+        base_seed: int | None = None,
+        require_direction: bool | None = None,
+    ) -> Synthesis:
+        """The synthesis a config section asks for (``interpolation``, ``turbulence``, ``rho``,
+        ``sigma_ratio``, ``seed``, ``direction``: the environment config's ``data``); keywords
+        override it, and what neither gives is the default.
+
+        :param settings: the section, or ``None``
+        :return: the synthesis
+        """
+        # getattr(None, name, default) is the default, so settings=None needs no special case.
+        if require_direction is None:
+            require_direction = getattr(settings, "direction", "fixed") == "measured"
+        return cls(
+            method=_setting(method, settings, "interpolation", "linear"),
+            turbulence=_setting(turbulence, settings, "turbulence", "none"),
+            rho=_setting(rho, settings, "rho", DEFAULT_RHO),
+            sigma_ratio=_setting(sigma_ratio, settings, "sigma_ratio", DEFAULT_SIGMA_RATIO),
+            seed=_setting(base_seed, settings, "seed", 0),
+            require_direction=require_direction,
+        )
+
+    def day(
+        self,
+        cat: DayCatalog,
+        date: dt.date,
+        *,
+        name: str | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> WindDay:
+        """One valid day of the catalog as one-minute wind (:func:`build_day`).
+
+        :param cat: the catalog the day belongs to
+        :param date: the calendar day
+        :param name: name of the day (default: the ISO date)
+        :param rng: generator of the turbulence; default :func:`day_seed` of :attr:`seed` and the
+            date with ``ar1`` (the same day whoever asks), none without turbulence. Training
+            passes the environment's own generator: fresh turbulence every episode.
+        :return: the day
+        :raises DataError: the date is not a valid day of the catalog's record
+        """
+        if rng is None and self.turbulence == "ar1":
+            rng = day_seed(self.seed, date)
+        return build_day(
+            cat,
+            date,
+            name=name,
+            rng=rng,
+            require_direction=self.require_direction,
+            method=self.method,
+            turbulence=self.turbulence,
+            rho=self.rho,
+            sigma_ratio=self.sigma_ratio,
+        )
+
+
+def catalog_for(settings: object | None) -> DayCatalog:
+    """The catalog of a config section's wind record (its ``record`` and ``columns``, the
+    environment config's ``data``; none: the shipped record's), :func:`catalog_of`."""
+    return catalog_of(getattr(settings, "record", ""), getattr(settings, "columns", ""))
+
+
 def _looks_like_path(spec: str, names: set[str]) -> bool:
     """A CSV path rather than names: path-like text, or an existing file that is not a day name."""
     if not spec or all(t.strip().lower() in names or _ISO_DATE.match(t.strip()) for t in spec.split(",")):
@@ -464,14 +559,15 @@ def resolve_days(
     :raises DataError: an unknown name, a date outside the record or excluded by the cleaning, a
         malformed CSV or one without a valid day
     """
-    # getattr(None, name, default) is the default, so settings=None needs no special case.
-    chosen_method: Method = _setting(method, settings, "interpolation", "linear")
-    chosen_turbulence: Turbulence = _setting(turbulence, settings, "turbulence", "none")
-    chosen_rho = _setting(rho, settings, "rho", DEFAULT_RHO)
-    chosen_sigma_ratio = _setting(sigma_ratio, settings, "sigma_ratio", DEFAULT_SIGMA_RATIO)
-    seed = _setting(base_seed, settings, "seed", 0)
-    if require_direction is None:
-        require_direction = getattr(settings, "direction", "fixed") == "measured"
+    synthesis = Synthesis.from_settings(
+        settings,
+        method=method,
+        turbulence=turbulence,
+        rho=rho,
+        sigma_ratio=sigma_ratio,
+        base_seed=base_seed,
+        require_direction=require_direction,
+    )
     text = str(spec).strip()
     names = {*SET_NAMES, *TEST_PERCENTILES}
     columns = getattr(settings, "columns", "") or None
@@ -486,31 +582,11 @@ def resolve_days(
         cat = user_catalog(text, columns)
         pairs = [(d.isoformat(), d) for d in cat.valid_dates]
     else:
-        if day_catalog is not None:
-            cat = day_catalog
-        else:
-            cat = catalog_of(getattr(settings, "record", ""), getattr(settings, "columns", ""))
+        cat = day_catalog if day_catalog is not None else catalog_for(settings)
         if not text:
             raise DataError(f"no days given; {_allowed(cat)}")
         pairs = _named_dates(text, cat)
-
-    def rng_for(day: dt.date) -> np.random.Generator | None:
-        return day_seed(seed, day) if chosen_turbulence == "ar1" else None
-
-    return [
-        build_day(
-            cat,
-            day,
-            name=name,
-            rng=rng_for(day),
-            require_direction=require_direction,
-            method=chosen_method,
-            turbulence=chosen_turbulence,
-            rho=chosen_rho,
-            sigma_ratio=chosen_sigma_ratio,
-        )
-        for name, day in pairs
-    ]
+    return [synthesis.day(cat, day, name=name) for name, day in pairs]
 
 
 _T = TypeVar("_T")
@@ -559,10 +635,13 @@ __all__ = [
     "TEST_PERCENTILES",
     "VALIDATION_PERCENTILES",
     "DayCatalog",
+    "Synthesis",
     "SynthesisSettings",
     "WindDay",
     "build_day",
     "catalog",
+    "catalog_for",
+    "catalog_of",
     "day_seed",
     "resolve_days",
     "split_table",

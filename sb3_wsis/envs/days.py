@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_wsis.data.days import WindDay, build_day, catalog_of, resolve_days
+from sb3_wsis.data.days import Synthesis, WindDay, catalog_for, resolve_days
 from sb3_wsis.errors import DataError
 from sb3_wsis.system.config import WSISConfig
 
@@ -60,10 +60,12 @@ class DaySource:
         self.training = isinstance(days, str) and days == "train"
         self._days: list[WindDay] = []
         if self.training:
-            # Read (and for a user's CSV, split) once: every episode draws from it.
-            cat = self._catalog = catalog_of(config.data.record, config.data.columns)
+            # Read (and for a user's CSV, split) once: every episode draws from it, synthesised
+            # as resolve_days synthesises the fixed days (but with the environment's generator).
+            cat = self._catalog = catalog_for(config.data)
+            self._synthesis = Synthesis.from_settings(config.data)
             # With the measured direction, days of the failed vane cannot be played.
-            measured = config.data.direction == "measured"
+            measured = self._synthesis.require_direction
             self._pool = list(cat.train_days_with_direction if measured else cat.train_days)
             if not self._pool:
                 raise DataError("the training pool is empty")
@@ -107,18 +109,7 @@ class DaySource:
         minutes = self.config.episode.minutes
         if self.training:
             date = self._pool[int(rng.integers(len(self._pool)))]
-            data = self.config.data
-            day = build_day(
-                self._catalog,
-                date,
-                method=data.interpolation,
-                turbulence=data.turbulence,
-                rng=rng,
-                rho=data.rho,
-                sigma_ratio=data.sigma_ratio,
-                require_direction=data.direction == "measured",
-            )
-            day = apply_data_rules(day, self.config)
+            day = apply_data_rules(self._synthesis.day(self._catalog, date, rng=rng), self.config)
         else:
             day = self._pick(options.get("day"))
         start = options.get("start")
