@@ -12,7 +12,8 @@ from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.envs.upper import WSISUpperEnv
 from sb3_wsis.evaluation.metrics import episode_metrics, records_frame
 from sb3_wsis.physics.battery import Battery
-from sb3_wsis.physics.grid import violation_penalty
+from sb3_wsis.physics.degradation import degradation_cost, degradation_cost_array
+from sb3_wsis.physics.grid import grid_power, grid_power_array, violation_penalty
 from sb3_wsis.physics.rewards import (
     battery_limit_penalty,
     farm_revenue,
@@ -21,6 +22,7 @@ from sb3_wsis.physics.rewards import (
     lower_reward,
     profit,
     revenue,
+    revenue_array,
     upper_reward,
 )
 
@@ -153,6 +155,27 @@ def test_the_upper_rewards_of_a_decision_sum_to_eq_26(
     assert total == pytest.approx(scale * eq26, rel=1e-9, abs=1e-9)
     assert upper_reward(*minutes[0], 0.0, kappa, scale) == scale * upper_reward(*minutes[0], 0.0, kappa)
     assert induction_penalty(distance, kappa, scale) == pytest.approx(scale * kappa * distance)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(0.0, 1e3), POWER, POWER), min_size=1, max_size=30),
+    st.floats(0.0, 1e3),
+)
+def test_the_vectorised_formulas_are_the_minutes_ones_bit_for_bit(
+    minutes: list[tuple[float, float, float]], k_deg: float
+) -> None:
+    # What the LP's plan objective is computed with: each entry equals the plant's scalar.
+    price, p_wind, p_battery = (np.array(column) for column in zip(*minutes, strict=True))
+    p_grid = grid_power_array(p_wind, p_battery)
+    assert p_grid.tolist() == [grid_power(w, b) for w, b in zip(p_wind, p_battery, strict=True)]
+    assert revenue_array(price, p_grid).tolist() == [
+        revenue(pr, g) for pr, g in zip(price.tolist(), p_grid.tolist(), strict=True)
+    ]
+    dt = 1.0 / 60.0
+    assert degradation_cost_array(k_deg, p_battery, dt).tolist() == [
+        degradation_cost(k_deg, b, dt) for b in p_battery.tolist()
+    ]
 
 
 def test_unknown_lower_revenue_is_refused() -> None:

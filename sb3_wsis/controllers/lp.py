@@ -62,7 +62,9 @@ from scipy.optimize import Bounds, LinearConstraint, linprog, milp
 
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.battery import Battery
-from sb3_wsis.physics.grid import VO_TOLERANCE, fluctuations, violation_penalty_array
+from sb3_wsis.physics.degradation import degradation_cost_array
+from sb3_wsis.physics.grid import VO_TOLERANCE, fluctuations, grid_power_array, violation_penalty_array
+from sb3_wsis.physics.rewards import lower_penalty, profit, revenue_array
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.plant import build_battery, k_deg
 
@@ -143,7 +145,7 @@ class LPPlan:
     @property
     def p_grid(self) -> NDArray[np.float64]:
         """Grid power ``P_G = P_W - P_B`` (MW), Eq. (17)."""
-        return self.p_wind - self.p_battery
+        return grid_power_array(self.p_wind, self.p_battery)
 
     def __len__(self) -> int:
         return len(self.p_wind)
@@ -463,14 +465,21 @@ class BatteryLP:
         simultaneous: int,
         method: str,
     ) -> LPPlan:
-        """A plan with its objective computed by the environment's formulas, not the LP's."""
+        """A plan with its objective computed by the environment's formulas, not the LP's.
+
+        The revenue, degradation and penalty of the metrics (:mod:`sb3_wsis.physics.rewards`,
+        Eqs. 14, 13, 23-24 and 28), minute by minute, summed. Degradation is charged on the
+        discharge leg ``d``, as the program charges it: a relaxation that charges and discharges
+        at once must keep its own value, the bound :meth:`_net` compares the net schedule with.
+        """
         dt = self.dt
-        p_grid = prog.w - charge + discharge
+        p_grid = grid_power_array(prog.w, charge - discharge)
         p_fg = fluctuations(p_grid, prog.p_grid_prev)
-        revenue = float(np.sum(prog.price * p_grid) * dt)
-        degradation = float(self.k_deg * np.sum(discharge) * dt)
-        penalty = float(self.beta1 * np.sum(violation_penalty_array(p_fg, self.ramp, self.nu)))
-        objective = revenue - degradation - penalty
+        revenue = float(np.sum(revenue_array(prog.price, p_grid, dt)))
+        degradation = float(np.sum(degradation_cost_array(self.k_deg, -discharge, dt)))
+        # G_L = 0: a plan stays inside the battery's limits, so its weight beta2 never acts.
+        p_vg = float(np.sum(violation_penalty_array(p_fg, self.ramp, self.nu)))
+        objective = profit(revenue, degradation) - lower_penalty(p_vg, 0.0, self.beta1, 0.0)
         violations = int(np.count_nonzero(p_fg > self.ramp + VO_TOLERANCE))
         terminal_cost = prog.terminal.cost(float(energy[-1]))
         return LPPlan(

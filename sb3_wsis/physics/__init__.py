@@ -6,12 +6,18 @@ are the problem's objective and penalty terms per minute, equations of the seed 
 """
 
 from sb3_wsis.physics.battery import Battery, Projection
-from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
+from sb3_wsis.physics.degradation import (
+    degradation_coefficient,
+    degradation_cost,
+    degradation_cost_array,
+    lifetime_throughput,
+)
 from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import (
     fluctuation,
     fluctuations,
     grid_power,
+    grid_power_array,
     violation_penalty,
     violation_penalty_array,
 )
@@ -24,6 +30,7 @@ from sb3_wsis.physics.rewards import (
     lower_reward,
     profit,
     revenue,
+    revenue_array,
     upper_reward,
 )
 from sb3_wsis.physics.turbine import (
@@ -59,12 +66,14 @@ __all__ = [
     "combine_deficits",
     "degradation_coefficient",
     "degradation_cost",
+    "degradation_cost_array",
     "disk_power",
     "effective_induction",
     "farm_revenue",
     "fluctuation",
     "fluctuations",
     "grid_power",
+    "grid_power_array",
     "induction_penalty",
     "lifetime_throughput",
     "lower_penalty",
@@ -76,6 +85,7 @@ __all__ = [
     "profit",
     "rated_induction",
     "revenue",
+    "revenue_array",
     "turbine_power",
     "upper_reward",
     "violation_penalty",

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 
 def lifetime_throughput(capacity: float, dod: Sequence[float], cycles: Sequence[float]) -> float:
@@ -44,3 +45,13 @@ def degradation_cost(k_deg: float, power: float, dt: float) -> float:
     :param dt: step length (h).
     """
     return k_deg * max(-power, 0.0) * dt
+
+
+def degradation_cost_array(k_deg: float, power: ArrayLike, dt: float) -> NDArray[np.float64]:
+    """Vectorised :func:`degradation_cost` of every step (the same expression).
+
+    :param k_deg: K_deg ($/MWh).
+    :param power: battery power per step (MW, positive charges).
+    :param dt: step length (h).
+    """
+    return k_deg * np.maximum(-np.asarray(power, dtype=np.float64), 0.0) * dt

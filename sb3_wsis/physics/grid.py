@@ -23,6 +23,15 @@ def grid_power(p_wind: float, p_battery: float) -> float:
     return p_wind - p_battery
 
 
+def grid_power_array(p_wind: ArrayLike, p_battery: ArrayLike) -> NDArray[np.float64]:
+    """Vectorised :func:`grid_power` (the same expression, minute by minute).
+
+    :param p_wind: P_W per minute (MW).
+    :param p_battery: P_B per minute (MW, positive charges).
+    """
+    return np.asarray(p_wind, dtype=np.float64) - np.asarray(p_battery, dtype=np.float64)
+
+
 def fluctuation(p_grid: float, p_grid_prev: float) -> float:
     """One minute's grid power fluctuation ``P_FG = |P_G(t) - P_G(t-1)|`` (MW), Eq. (18).
 

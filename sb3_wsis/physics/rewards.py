@@ -33,6 +33,9 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from sb3_wsis.physics.battery import DT_HOURS
 
 #: The revenue term of the lower reward (``reward.lower_revenue``): ``grid`` is the seed's
@@ -48,6 +51,16 @@ def revenue(price: float, p_grid: float, dt: float = DT_HOURS) -> float:
     :param dt: step length (h).
     """
     return price * p_grid * dt
+
+
+def revenue_array(price: ArrayLike, p_grid: ArrayLike, dt: float = DT_HOURS) -> NDArray[np.float64]:
+    """Vectorised :func:`revenue`, ``Pr P_G dt`` ($) of every minute (the same expression).
+
+    :param price: Pr per minute ($/MWh).
+    :param p_grid: P_G per minute (MW).
+    :param dt: step length (h).
+    """
+    return np.asarray(price, dtype=np.float64) * np.asarray(p_grid, dtype=np.float64) * dt
 
 
 def farm_revenue(price: float, p_wind: float, dt: float = DT_HOURS) -> float:
