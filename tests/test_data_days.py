@@ -10,6 +10,7 @@ import pytest
 
 from sb3_wsis.data.days import (
     DayCatalog,
+    Synthesis,
     WindDay,
     build_day,
     catalog,
@@ -155,6 +156,35 @@ def test_wind_day_checks_its_arrays():
         WindDay("x", None, np.ones(5), np.ones(4), None, "test")
 
 
+def test_a_window_is_the_same_day_cut_and_prices_fill_in_the_constant():
+    speed, direction, price = np.arange(10.0), np.full(10, 270.0), np.arange(10.0) + 100
+    day = WindDay("d", D(2016, 3, 18), speed, direction, None, "test")
+    part = day.window(7, 5)  # cut at the day's end
+    assert (part.name, part.date, part.source, len(part)) == ("d", D(2016, 3, 18), "test", 3)
+    np.testing.assert_array_equal(part.speed, speed[7:])
+    assert part.price is None and not part.speed.flags.writeable
+    np.testing.assert_array_equal(part.prices(300.0), [300.0] * 3)
+    assert day.window() is day and day.window(0, 10) is day
+    priced = day.replace(price=price)
+    np.testing.assert_array_equal(priced.window(2, 3).prices(300.0), price[2:5])
+    with pytest.raises(DataError, match="day 'd': no minutes left after start minute 10"):
+        day.window(10)
+
+
+def test_the_deprecated_series_and_to_series_build_wind_days():
+    from sb3_wsis.envs.days import to_series
+    from sb3_wsis.system import WindSeries, preset
+
+    with pytest.deprecated_call():
+        series = WindSeries(np.ones(9), np.full(9, 270.0), np.full(9, 50.0), name="s")
+    assert isinstance(series, WindDay) and (series.name, len(series)) == ("s", 9)
+    np.testing.assert_array_equal(series.window(6).prices(300.0), [50.0] * 3)
+    config = preset("seed").replace(**{"episode.minutes": 5})
+    with pytest.deprecated_call():
+        episode = to_series(series, config, start=1)
+    assert type(episode) is WindDay and len(episode) == 5
+
+
 # --- per-day seeds ------------------------------------------------------------------------------
 
 
@@ -210,6 +240,29 @@ def test_resolve_reads_a_config_section():
     with pytest.raises(DataError, match=r"2017-09-01 .* no usable direction"):
         resolve_days("2017-09-01", measured)
     assert np.isnan(resolve_days("2017-09-01", section)[0].direction).all()
+
+
+def test_fixed_and_training_days_are_one_synthesis_of_the_config(cat):
+    from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.system import preset
+
+    config = preset("realistic")
+    synthesis = Synthesis.from_settings(config.data)
+    assert synthesis == Synthesis("mean_preserving", "ar1", 0.43, 0.65, 0, require_direction=True)
+    assert Synthesis.from_settings(config.data, turbulence="none", base_seed=2).seed == 2
+    # A fixed day: the day's own generator, whoever asks.
+    low = resolve_days("low", config.data)[0]
+    np.testing.assert_array_equal(synthesis.day(cat, cat.test_days["low"]).speed, low.speed)
+    # A training day: the same settings, the environment's generator.
+    day, _ = DaySource(config, "train").draw(np.random.default_rng(7))
+    rng = np.random.default_rng(7)
+    date = cat.train_days_with_direction[int(rng.integers(len(cat.train_days_with_direction)))]
+    expected = build_day(
+        cat, date, method="mean_preserving", turbulence="ar1", rng=rng, require_direction=True
+    )
+    assert day.name == date.isoformat()
+    np.testing.assert_array_equal(day.speed, expected.speed)
+    np.testing.assert_array_equal(day.direction, expected.direction)
 
 
 @pytest.mark.parametrize(
