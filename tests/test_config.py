@@ -160,3 +160,29 @@ def test_merge_keys_may_be_overridden_and_messages_stay_short(tmp_path: Path) ->
     with pytest.raises(ConfigError, match="more characters") as refused:
         load_config(path)
     assert len(str(refused.value)) < 400
+
+
+def test_plant_ambient_ti_is_a_number_or_record(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert preset("realistic-hifi").plant.ambient_ti == 0.1  # every preset keeps its number
+    record = preset("realistic-hifi").replace(**{"plant.ambient_ti": "record"})
+    assert record.plant.ambient_ti == "record"
+    path = tmp_path / "record.yml"
+    dump_config(record, path)
+    assert load_config(path).plant == record.plant
+    for value, fragment in [
+        ("Record", "config key 'plant.ambient_ti': must be a number or one of 'record', got 'Record'"),
+        (0.6, "config key 'plant.ambient_ti': must be in (0, 0.5] or 'record', got 0.6"),
+        (-0.1, "config key 'plant.ambient_ti': must be in (0, 0.5] or 'record', got -0.1"),
+        (None, "config key 'plant.ambient_ti': must be a number or one of 'record', got None"),
+    ]:
+        with pytest.raises(ConfigError) as refused:
+            preset("realistic-hifi").replace(**{"plant.ambient_ti": value})
+        assert str(refused.value) == fragment
+    # On the command line: one message, exit code 2, nothing written.
+    bad = tmp_path / "bad.yml"
+    bad.write_text("preset: realistic-hifi\nplant:\n  ambient_ti: measured\n")
+    out = tmp_path / "run"
+    argv = ["eval", "--controller", "no-battery", "-c", str(bad), "--days", "low", "--out", str(out)]
+    assert main(argv) == 2
+    assert "'plant.ambient_ti': must be a number or one of 'record', got 'measured'" in one_message(capsys)
+    assert not out.exists()

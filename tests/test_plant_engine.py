@@ -23,7 +23,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sb3_wsis.errors import ConfigError
+from sb3_wsis.errors import ConfigError, DataError
 from sb3_wsis.physics.farm import Farm
 from sb3_wsis.system import engines
 from sb3_wsis.system.config import PlantConfig, WSISConfig, dump_config, load_config, preset
@@ -75,8 +75,14 @@ def test_a_config_without_a_plant_section_is_jensen() -> None:
             "config key 'plant.deficit': must be one of 'niayifar', 'bastankhah', 'turbopark', 'jensen'",
         ),
         ({"plant.turbulence": "quarton"}, "'plant.turbulence': must be one of 'crespo-hernandez', 'none'"),
-        ({"plant.ambient_ti": 0.0}, "config key 'plant.ambient_ti': must be in (0, 0.5], got 0.0"),
-        ({"plant.ambient_ti": "high"}, "config key 'plant.ambient_ti': must be a number, got 'high'"),
+        (
+            {"plant.ambient_ti": 0.0},
+            "config key 'plant.ambient_ti': must be in (0, 0.5] or 'record', got 0.0",
+        ),
+        (
+            {"plant.ambient_ti": "high"},
+            "config key 'plant.ambient_ti': must be a number or one of 'record', got 'high'",
+        ),
         ({"plant.engne": "pywake"}, "config key 'plant.engne': unknown key (did you mean 'engine'?)"),
         (
             {"plant.engine": "pywake", "wake.advection_delay": True},
@@ -147,9 +153,16 @@ def play_plant(
 
 
 def direct_pywake(
-    config: WSISConfig, speed: np.ndarray, direction: np.ndarray, alpha: np.ndarray
+    config: WSISConfig,
+    speed: np.ndarray,
+    direction: np.ndarray,
+    alpha: np.ndarray,
+    ti: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Effective speeds and powers (MW), shape (T, n), from PyWake called here, independently."""
+    """Effective speeds and powers (MW), shape (T, n), from PyWake called here, independently.
+
+    ``ti``: the ambient turbulence intensity of each minute (default the config's number).
+    """
     from py_wake.deficit_models.gaussian import NiayifarGaussianDeficit
     from py_wake.deficit_models.utils import ct2a_mom1d
     from py_wake.rotor_avg_models import GaussianOverlapAvgModel
@@ -172,8 +185,11 @@ def direct_pywake(
         input_keys=["ws", "induction"], power_ct_func=f, power_unit="w", additional_models=[]
     )
     wt = WindTurbine(name="disk", diameter=config.turbine.diameter, hub_height=80.0, powerCtFunction=curve)
+    site_ti = config.plant.ambient_ti if ti is None else None  # a TI per call replaces the site's
+    if ti is None:
+        ti = np.full(speed.size, config.plant.ambient_ti)
     wfm = PropagateDownwind(
-        UniformSite(ti=config.plant.ambient_ti),
+        UniformSite(ti=site_ti),
         wt,
         NiayifarGaussianDeficit(ct2a=ct2a_mom1d, rotorAvgModel=GaussianOverlapAvgModel()),
         SquaredSum(),
@@ -187,7 +203,7 @@ def direct_pywake(
         wd=direction,
         time=True,
         induction=alpha.T,
-        TI=np.full((1, speed.size), config.plant.ambient_ti),
+        TI=np.asarray(ti, dtype=float)[None, :],
         return_simulationResult=False,
     )
     return ws_eff[:, :, 0].T, power[:, :, 0].T / 1e6
@@ -233,6 +249,166 @@ def test_memo_reuses_blocks_without_changing_them() -> None:
         np.testing.assert_array_equal(first[key], again[key])
     _, power = direct_pywake(config, series.speed, series.direction, np.repeat(alphas, 5, axis=0))
     np.testing.assert_allclose(first["turbine_power"], power, rtol=1e-9, atol=1e-12)
+
+
+# -- the farm's direct path and the memo's spans --------------------------------------------------
+@needs_pywake
+@pytest.mark.parametrize("deficit", ["niayifar", "bastankhah", "turbopark", "jensen"])
+@pytest.mark.parametrize(
+    ("turbulence", "combination", "overlap"),
+    [
+        ("crespo-hernandez", "rss", "area"),
+        ("none", "linear", "hub"),
+        ("crespo-hernandez", "max", "hub"),
+    ],
+)
+def test_the_direct_path_is_pywakes_public_call(
+    deficit: str, turbulence: str, combination: str, overlap: str
+) -> None:
+    config = preset("realistic-hifi").replace(
+        **{"plant.deficit": deficit, "plant.turbulence": turbulence, "wake.combination": combination},
+        **{"wake.overlap": overlap},
+    )
+    farm = build_farm(config)
+    assert farm.direct  # type: ignore[attr-defined]  # the pinned release
+    rng = np.random.default_rng(7)
+    minutes = 40
+    speed = rng.uniform(2.0, 27.0, minutes)  # cut-in, region 3 and cut-out
+    direction = rng.uniform(0.0, 360.0, minutes)
+    alpha = rng.uniform(0.0, 0.5, (farm.n, minutes))
+    ti = rng.uniform(0.02, 0.5, minutes)
+    got = farm.run(speed, direction, alpha, ti)  # type: ignore[attr-defined]
+    want = farm.run_public(speed, direction, alpha, ti)  # type: ignore[attr-defined]
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
+    assert np.ptp(got[0][1:]) > 0  # the layout is waked: the comparison reads the wakes
+
+
+@needs_pywake
+def test_another_pywake_release_takes_the_public_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    import py_wake
+
+    from sb3_wsis.physics.engines.pywake import PyWakeFarm
+
+    config = preset("realistic-hifi")
+    xs, ys = config.farm.coordinates(config.turbine.diameter)
+    pinned = PyWakeFarm(xs, ys, turbine_model(config))
+    monkeypatch.setattr(py_wake, "__version__", "2.7.0")
+    other = PyWakeFarm(xs, ys, turbine_model(config))
+    assert pinned.direct and not other.direct
+    speed, alpha = np.array([6.0, 9.0, 12.0]), np.full(6, 0.3)
+    np.testing.assert_allclose(
+        other.evaluate(speed, 205.0, alpha).power, pinned.evaluate(speed, 205.0, alpha).power, rtol=1e-12
+    )
+
+
+@needs_pywake
+def test_new_inductions_get_one_decision_of_minutes_and_held_ones_the_lookahead() -> None:
+    config = preset("realistic-hifi").replace(**{"plant.ambient_ti": 0.0931})  # a farm of its own
+    farm = build_farm(config)
+    memo = farm.memo  # type: ignore[attr-defined]
+    rng = np.random.default_rng(5)
+    minutes = 600
+    series = WindSeries(rng.uniform(4, 20, minutes), rng.uniform(195, 215, minutes), np.full(minutes, 300.0))
+    # New inductions at every decision for 100 minutes, then held for the rest of the day.
+    alphas = np.vstack([rng.uniform(0.1, 0.33, (20, 6)), np.full((100, 6), 0.3)])
+    plant = Plant(config)
+    plant.reset(series)
+    lengths = []
+    for t in range(minutes):
+        if t % 5 == 0:
+            plant.command_inductions(alphas[t // 5])
+        plant.step(0.0)
+        if plant._block_start == t:  # a block began at this minute
+            lengths.append(len(plant._block_pw))
+    assert lengths == [5] * 21 + [240, 240, 15]  # 100 + 5 + 240 + 240 + 15 = 600 minutes
+    # The blocks are the same numbers as those of the fixed lookahead.
+    memo.clear()
+    adaptive = play_plant(config, series, alphas, 5)
+    memo.clear()
+    memo.adaptive = False
+    try:
+        fixed = play_plant(config, series, alphas, 5)
+    finally:
+        memo.adaptive = True
+    for key in adaptive:
+        np.testing.assert_allclose(adaptive[key], fixed[key], rtol=1e-12, atol=1e-12)
+
+
+# -- the record's turbulence intensity -----------------------------------------------------------
+@needs_pywake
+def test_record_ti_plant_equals_a_direct_pywake_call_with_each_minutes_ti() -> None:
+    from sb3_wsis.envs.days import DaySource, to_series
+    from sb3_wsis.system.engines import RECORD_TI_RANGE
+
+    config = preset("realistic-hifi").replace(**{"plant.ambient_ti": "record", "episode.minutes": 300})
+    day = DaySource(config, "test").get("low")  # the calm day: TI 0.06 to 0.21 in these minutes
+    series = to_series(day, config, start=360)
+    assert series.turbulence_intensity is not None
+    lo, hi = RECORD_TI_RANGE
+    ti = np.clip(series.turbulence_intensity, lo, hi)
+    assert np.ptp(ti) > 0.05  # the intensity moves over the episode
+    rng = np.random.default_rng(11)
+    alphas = rng.uniform(0.0, 0.5, (len(series) // 5, 6))
+    alphas[10:30] = alphas[10]  # held for 100 minutes: the memo's long blocks carry the TI too
+    got = play_plant(config, series, alphas, 5)
+    per_minute = np.repeat(alphas, 5, axis=0)
+    ws, power = direct_pywake(config, series.speed, series.direction, per_minute, ti)
+    np.testing.assert_allclose(got["turbine_speed"], ws, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(got["turbine_power"], power, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(got["P_W"], power.sum(axis=1), rtol=1e-9, atol=1e-12)
+    # ... and not the farm at the preset's constant 0.1.
+    _, constant = direct_pywake(preset("realistic-hifi"), series.speed, series.direction, per_minute)
+    assert np.abs(constant.sum(axis=1) - got["P_W"]).max() > 1e-3
+    # Beyond the range (a user's record: cups at rest, a calm of mean 0) the plant clips.
+    raw = np.concatenate([[0.0, 0.01, np.inf, 0.9], rng.uniform(0.0, 0.7, 16)])
+    wild = WindSeries(
+        np.linspace(5, 14, 20), np.full(20, 205.0), np.full(20, 300.0), turbulence_intensity=raw
+    )
+    got = play_plant(config, wild, alphas[:4], 5)
+    _, power = direct_pywake(config, wild.speed, wild.direction, per_minute[:20], np.clip(raw, lo, hi))
+    np.testing.assert_allclose(got["P_W"], power.sum(axis=1), rtol=1e-9, atol=1e-12)
+
+
+def test_the_days_ti_is_each_record_periods_std_over_its_mean_speed() -> None:
+    from sb3_wsis.data.days import catalog
+    from sb3_wsis.envs.days import DaySource, to_series
+    from sb3_wsis.system.engines import plant_turbulence_intensity
+
+    config = preset("realistic-hifi").replace(**{"plant.ambient_ti": "record"})
+    day = DaySource(config, "test").get("moderate-1")
+    rows = catalog().record.day_frame(day.date)
+    expected = np.repeat(rows["speed_std"].to_numpy() / rows["speed"].to_numpy(), 10)
+    assert day.turbulence_intensity is not None
+    np.testing.assert_array_equal(day.turbulence_intensity, expected)
+    series = to_series(day, config, start=100, minutes=50)
+    np.testing.assert_array_equal(series.turbulence_intensity, expected[100:150])
+    assert plant_turbulence_intensity([0.0, 0.1, 0.7, np.inf]).tolist() == [0.02, 0.1, 0.5, 0.5]
+
+
+def test_record_ti_needs_a_day_of_a_record() -> None:
+    series = WindSeries(np.full(10, 8.0), np.full(10, 205.0), np.full(10, 300.0), name="seed-sequence")
+    jensen = preset("realistic").replace(**{"plant.ambient_ti": "record"})
+    Plant(jensen).reset(series)  # the Jensen plant reads no turbulence
+    if not HAVE_PYWAKE:
+        return
+    plant = Plant(preset("realistic-hifi").replace(**{"plant.ambient_ti": "record"}))
+    with pytest.raises(DataError) as refused:
+        plant.reset(series)
+    message = str(refused.value)
+    assert "\n" not in message
+    assert message.startswith("config key 'plant.ambient_ti': 'record' takes each minute's turbulence")
+    assert "series 'seed-sequence' has none" in message and "set plant.ambient_ti to a number" in message
+
+
+@needs_pywake
+def test_the_plant_optimal_upper_level_needs_one_ti() -> None:
+    from sb3_wsis.controllers.wake_steering import optimal_inductions
+
+    config = preset("realistic-hifi").replace(**{"plant.ambient_ti": "record"})
+    with pytest.raises(ConfigError, match=r"'plant.ambient_ti': the wake-aware upper level on the plant"):
+        optimal_inductions(config, 205.0, model="plant")
+    optimal_inductions(config, 205.0)  # the Jensen-planned one needs none
 
 
 # -- PyWake's NOJ against our Jensen -------------------------------------------------------------

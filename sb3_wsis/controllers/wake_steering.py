@@ -85,7 +85,17 @@ def _checked_model(model: object) -> Model:
 
 
 def _model_farm(config: WSISConfig, model: Model) -> FarmEngine:
-    """The uncapped farm the optimisation of ``model`` runs on, cached."""
+    """The uncapped farm the optimisation of ``model`` runs on, cached.
+
+    :raise ConfigError: ``plant`` on a plant whose turbulence changes every minute
+        (``plant.ambient_ti: record``): a static optimum needs one.
+    """
+    if model == "plant" and config.plant.engine != "jensen" and config.plant.ambient_ti == "record":
+        raise ConfigError(
+            "config key 'plant.ambient_ti': the wake-aware upper level on the plant (upper "
+            "'plant-wake') optimises static inductions at one ambient turbulence intensity, and "
+            "'record' changes it every minute: set plant.ambient_ti to a number, or use upper 'wake'"
+        )
     key = _farm_key(config, model)
     farm = _FARMS.get(key)
     if farm is None:

@@ -67,6 +67,10 @@ class WindDay:
     :param price: electricity price of each minute, $/MWh, from a user's CSV; ``None`` when the
         source has none (the config's constant price applies)
     :param source: where the wind comes from and how it was synthesised
+    :param turbulence_intensity: the record's turbulence intensity of each minute: the speed
+        standard deviation over the mean speed of the record period holding the minute
+        (``inf`` for a period of mean speed 0), ``None`` for a day not from a record; what the
+        PyWake plant reads with ``plant.ambient_ti: record``
     """
 
     name: str
@@ -75,11 +79,14 @@ class WindDay:
     direction: np.ndarray
     price: np.ndarray | None
     source: str
+    turbulence_intensity: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         arrays = {"speed": self.speed, "direction": self.direction}
         if self.price is not None:
             arrays["price"] = self.price
+        if self.turbulence_intensity is not None:
+            arrays["turbulence_intensity"] = self.turbulence_intensity
         for key, value in arrays.items():
             array = np.array(value, dtype=float)
             if array.ndim != 1 or array.size != np.size(self.speed):
@@ -290,9 +297,14 @@ def build_day(
     k = record.interval_minutes
     direction_ok = bool(record.days["direction_valid"].loc[day])
     blocks_direction = rows["direction"].to_numpy(dtype=float) if direction_ok else np.full(len(rows), np.nan)
+    block_speed = rows["speed"].to_numpy(dtype=float)
+    block_std = rows["speed_std"].to_numpy(dtype=float)
+    # The period's own statistics, not the synthesised minutes' speeds: the turbulence the
+    # period measured (the synthesis draws the minutes' turbulence from the same std).
+    block_ti = np.divide(block_std, block_speed, out=np.full(len(rows), np.inf), where=block_speed > 0)
     speed, direction = to_minutes(
-        rows["speed"].to_numpy(dtype=float),
-        rows["speed_std"].to_numpy(dtype=float),
+        block_speed,
+        block_std,
         blocks_direction,
         block_minutes=k,
         method=method,
@@ -312,6 +324,7 @@ def build_day(
         direction=direction,
         price=price,
         source=f"{label}, {how}",
+        turbulence_intensity=np.repeat(block_ti, k),
     )
 
 

@@ -41,11 +41,13 @@ def to_series(day: WindDay, config: WSISConfig, start: int = 0, minutes: int | N
     if stop <= start:
         raise DataError(f"day '{day.name}': no minutes left after start minute {start}")
     price = day.price if day.price is not None else np.full(day.n_minutes, config.grid.price)
+    ti = day.turbulence_intensity
     return WindSeries(
         speed=np.asarray(day.speed[start:stop], dtype=np.float64),
         direction=np.asarray(day.direction[start:stop], dtype=np.float64),
         price=np.asarray(price[start:stop], dtype=np.float64),
         name=day.name,
+        turbulence_intensity=None if ti is None else np.asarray(ti[start:stop], dtype=np.float64),
     )
 
 

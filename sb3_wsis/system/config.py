@@ -217,17 +217,23 @@ class PlantConfig(_Section):
         Hernandez 1996, superposed by the square root of the summed squares of the largest
         additions) or ``none`` (the Niayifar expansion then reads the ambient turbulence).
         Ignored by ``engine: jensen``.
-    :param ambient_ti: ambient turbulence intensity of the free stream (every minute and
-        turbine); read by the Niayifar and TurbOPark deficits and the added turbulence.
+    :param ambient_ti: ambient turbulence intensity of the free stream, the same at every
+        turbine: a number in (0, 0.5] for every minute, or ``record``: each minute's from the
+        day's record (speed standard deviation over mean speed of its 10-minute period,
+        clipped to [0.02, 0.5]; docs/physics.md); read by the Niayifar and TurbOPark deficits
+        and the added turbulence. Ignored by ``engine: jensen``.
     """
 
     engine: Literal["jensen", "pywake"] = "jensen"
     deficit: PlantDeficit = "niayifar"
     turbulence: Literal["crespo-hernandez", "none"] = "crespo-hernandez"
-    ambient_ti: float = 0.1
+    ambient_ti: float | Literal["record"] = 0.1
 
     def validate(self, prefix: str) -> None:
-        _check(0 < self.ambient_ti <= 0.5, f"{prefix}.ambient_ti", "in (0, 0.5]", self.ambient_ti)
+        if not isinstance(self.ambient_ti, str):  # a number; the type check admits only 'record'
+            _check(
+                0 < self.ambient_ti <= 0.5, f"{prefix}.ambient_ti", "in (0, 0.5] or 'record'", self.ambient_ti
+            )
 
 
 @dataclass(frozen=True)

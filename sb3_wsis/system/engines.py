@@ -11,11 +11,17 @@ Two farms exist for one config, and the split is explicit:
 
 PyWake farms are cached per physical setting (turbine, layout, wake, engine), so every plant
 of one config shares one farm and its memo of computed blocks.
+
+With ``plant.ambient_ti: record`` the farm has no ambient intensity of its own: the plant
+passes each minute's from the day's record, clipped by :func:`plant_turbulence_intensity`.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.engines import FarmEngine
@@ -23,6 +29,26 @@ from sb3_wsis.physics.turbine import TurbineModel
 from sb3_wsis.system.config import WSISConfig
 
 _PYWAKE_FARMS: dict[tuple[object, ...], FarmEngine] = {}
+
+#: The range (inclusive) the record's turbulence intensity is clipped to for the plant
+#: (``plant.ambient_ti: record``). On the shipped record's valid days the lower end lies below
+#: every 10-minute period above 1 m/s (least 0.027): it catches only cups at rest in a calm
+#: (600 periods below 1 m/s, std near 0). The upper end is the largest number
+#: ``plant.ambient_ti`` takes; std / speed grows as the speed falls, and above the 3 m/s
+#: cut-in only 18 of 83,103 periods exceed it (a period of mean speed 0, possible in a user's
+#: record, has an infinite ratio and gets it too).
+RECORD_TI_RANGE = (0.02, 0.5)
+
+
+def plant_turbulence_intensity(record_ti: ArrayLike) -> NDArray[np.float64]:
+    """The ambient turbulence intensity the plant passes to its engine: ``record_ti`` clipped.
+
+    :param record_ti: the record's speed standard deviation over the mean speed, per minute
+        (:attr:`~sb3_wsis.system.plant.WindSeries.turbulence_intensity`).
+    :return: the same clipped to :data:`RECORD_TI_RANGE`.
+    """
+    lo, hi = RECORD_TI_RANGE
+    return np.clip(np.asarray(record_ti, dtype=np.float64), lo, hi)
 
 
 def pywake_available() -> bool:
@@ -65,7 +91,7 @@ def pywake_farm(config: WSISConfig, turbine: TurbineModel) -> FarmEngine:
         turbine,
         deficit=p.deficit,
         turbulence=p.turbulence,
-        ambient_ti=p.ambient_ti,
+        ambient_ti=None if p.ambient_ti == "record" else p.ambient_ti,
         k=w.k,
         superposition=w.combination,
         rotor_average=w.overlap,

@@ -18,30 +18,34 @@ inductions commanded for minute 0: ``P_G(-1) = P_W(0)``.
 Farm power is computed in vectorised blocks of minutes while the inductions hold (the wake
 coefficients are tabulated per direction bin), so a step costs microseconds. A block starts at
 ``f`` minutes and doubles while the inductions stay unchanged. The farm is the config's
-``plant.engine`` (:func:`build_farm`); an engine with a memo (PyWake, milliseconds per call
-whatever the block's length) is asked for its memo's ``lookahead`` minutes at once and its
-blocks are reused whenever the series and the held inductions repeat.
+``plant.engine`` (:func:`build_farm`); an engine with a memo (PyWake, milliseconds per call)
+is asked for ``f`` minutes of inductions new to the series and for its memo's ``lookahead``
+minutes of inductions the series has held before, and its blocks are reused whenever the
+series and the held inductions repeat. PyWake also reads the ambient turbulence intensity of
+each minute: the config's number, or with ``plant.ambient_ti: record`` the day's own
+(:attr:`WindSeries.turbulence_intensity`, clipped by
+:func:`~sb3_wsis.system.engines.plant_turbulence_intensity`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TypedDict
+from typing import TypedDict, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sb3_wsis.errors import ActionError
+from sb3_wsis.errors import ActionError, DataError
 from sb3_wsis.physics.battery import DT_HOURS, Battery
 from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
-from sb3_wsis.physics.engines import FarmEngine
+from sb3_wsis.physics.engines import BlockMemo, FarmEngine, MemoEngine
 from sb3_wsis.physics.farm import Farm, FarmState
 from sb3_wsis.physics.grid import fluctuation, grid_power, violation_penalty
 from sb3_wsis.physics.rewards import battery_limit_penalty, revenue
 from sb3_wsis.physics.turbine import TurbineModel, clip_induction
 from sb3_wsis.system.config import WSISConfig
-from sb3_wsis.system.engines import pywake_farm
+from sb3_wsis.system.engines import plant_turbulence_intensity, pywake_farm
 from sb3_wsis.system.spaces import checked_vector
 
 
@@ -117,16 +121,23 @@ class WindSeries:
     :param direction: wind direction (deg) per minute.
     :param price: price ($/MWh) per minute.
     :param name: label of the series (the day's name).
+    :param turbulence_intensity: the record's turbulence intensity per minute (the speed
+        standard deviation over the mean speed of the minute's record period, unclipped;
+        :attr:`sb3_wsis.data.days.WindDay.turbulence_intensity`), ``None`` for a series not
+        from a record; read only with ``plant.ambient_ti: record``.
     """
 
     speed: NDArray[np.float64]
     direction: NDArray[np.float64]
     price: NDArray[np.float64]
     name: str = ""
+    turbulence_intensity: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         if not (len(self.speed) == len(self.direction) == len(self.price)):
             raise ValueError("speed, direction and price must have the same length")
+        if self.turbulence_intensity is not None and len(self.turbulence_intensity) != len(self.speed):
+            raise ValueError("turbulence_intensity must have one value per minute")
 
     def __len__(self) -> int:
         return len(self.speed)
@@ -214,7 +225,12 @@ class Plant:
         self._delay = config.wake.advection_delay
         self._f = config.episode.f
         # Engines with a fixed cost per call (PyWake) evaluate ahead and reuse blocks.
-        self._memo = getattr(self.farm, "memo", None)
+        memo = getattr(self.farm, "memo", None)
+        self._engine = cast(MemoEngine, self.farm) if isinstance(memo, BlockMemo) else None
+        self._memo = memo if isinstance(memo, BlockMemo) else None
+        # Only an engine reads turbulence (the Jensen model has none).
+        self._record_ti = config.plant.ambient_ti == "record" and self._engine is not None
+        self._ti: NDArray[np.float64] | None = None
         self._series_key = b""
         self.series: WindSeries | None = None
 
@@ -249,10 +265,23 @@ class Plant:
         self._block_pw: list[float] = []
         if self._delay:
             self._alpha_history = np.zeros((self.minutes, self.n))
+        self._ti = self._turbulence(series)
         if self._memo is not None:
-            self._series_key = self._memo.series_key(series.speed, series.direction)
+            self._series_key = self._memo.series_key(series.speed, series.direction, self._ti)
         # Until the first step, P_G(-1) follows the inductions commanded for minute 0.
         self._p_grid_prev: float | None = None
+
+    def _turbulence(self, series: WindSeries) -> NDArray[np.float64] | None:
+        """The ambient turbulence intensity of each minute for the engine, or ``None`` (its own)."""
+        if not self._record_ti:
+            return None
+        if series.turbulence_intensity is None:
+            raise DataError(
+                f"config key 'plant.ambient_ti': 'record' takes each minute's turbulence intensity "
+                f"from the day's record, and series '{series.name}' has none (not a day of a record, "
+                "e.g. the seed's fixed sequence): set plant.ambient_ti to a number for it"
+            )
+        return plant_turbulence_intensity(series.turbulence_intensity)
 
     def hold_grid_power(self) -> None:
         """Fix P_G(-1) now, at the held inductions, instead of at the first decision's.
@@ -324,16 +353,16 @@ class Plant:
         return block
 
     def _memo_block(self, t: int) -> FarmState:
-        """The block holding minute ``t`` from the engine's memo, or ``lookahead`` minutes computed."""
-        memo = self._memo
-        assert memo is not None and self.series is not None
-        entry = memo.get(self._series_key, self.alpha_command, t)
+        """The block holding minute ``t`` from the engine's memo, or computed (:meth:`BlockMemo.span`)."""
+        memo, engine = self._memo, self._engine
+        assert memo is not None and engine is not None and self.series is not None
+        key, alpha = self._series_key, self.alpha_command
+        entry = memo.get(key, alpha, t)
         if entry is None:
-            stop = min(t + memo.lookahead, self.minutes)
-            block = self.farm.evaluate(
-                self.series.speed[t:stop], self.series.direction[t:stop], self.alpha_command
-            )
-            entry = memo.put(self._series_key, self.alpha_command, t, block)
+            stop = min(t + memo.span(key, alpha, self._f), self.minutes)
+            ti = None if self._ti is None else self._ti[t:stop]
+            block = engine.evaluate(self.series.speed[t:stop], self.series.direction[t:stop], alpha, ti)
+            entry = memo.put(key, alpha, t, block)
         self._block_start, self._block, self._block_pw = entry
         return self._block
 

@@ -13,7 +13,14 @@ PyWake supplies only the wake: the deficit, its superposition, the rotor average
 turbulence, swept from upstream to downstream by ``PropagateDownwind``.
 
 The farm is steady state per minute (no advection delay) and unyawed: no keyword containing
-``yaw`` is ever passed, so PyWake's yaw models stay out.
+``yaw`` is ever passed, so PyWake's yaw models stay out. The ambient turbulence intensity is
+one number or one value per minute (:meth:`PyWakeFarm.evaluate`'s ``ti``).
+
+A call goes straight to PyWake's wake propagation (:meth:`PyWakeFarm.run`): PyWake's public
+call spends about a fifth of a short block's time building the inputs the propagation reads
+(a uniform site's local wind, defaults and checks), which for our farm are the same every
+call; with the pinned release the farm builds them itself, bit for bit the same
+(``tests/test_plant_engine.py``), and any other release takes the public call.
 
 py_wake is imported when a farm is built, so the package works without it (the ``hifi`` extra).
 """
@@ -78,13 +85,17 @@ def wind_farm_model(
     turbine: TurbineModel,
     deficit: Deficit = "niayifar",
     turbulence: Turbulence = "crespo-hernandez",
-    ambient_ti: float = 0.1,
+    ambient_ti: float | None = 0.1,
     k: float = 0.08,
     superposition: Superposition = "rss",
     rotor_average: RotorAverage = "area",
     wake: bool = True,
 ) -> Any:
-    """The PyWake ``PropagateDownwind`` model of the plant (see :class:`PyWakeFarm`)."""
+    """The PyWake ``PropagateDownwind`` model of the plant (see :class:`PyWakeFarm`).
+
+    ``ambient_ti`` is the site's turbulence intensity (``None``: the site has none; every call
+    then passes its own, as :class:`PyWakeFarm` always does).
+    """
     from py_wake.deficit_models.gaussian import (
         BastankhahGaussianDeficit,
         NiayifarGaussianDeficit,
@@ -143,7 +154,8 @@ class PyWakeFarm:
     :param deficit: ``niayifar``, ``bastankhah``, ``turbopark`` (Gaussian) or ``jensen``
         (PyWake's top-hat NOJ with expansion ``k``: reproduces our Jensen farm).
     :param turbulence: ``crespo-hernandez`` added wake turbulence or ``none``.
-    :param ambient_ti: ambient turbulence intensity.
+    :param ambient_ti: ambient turbulence intensity of every minute, or ``None``: every
+        :meth:`evaluate` passes one per minute (``plant.ambient_ti: record``).
     :param k: expansion coefficient of the ``jensen`` deficit.
     :param superposition: ``rss`` (PyWake's ``SquaredSum``), ``linear`` or ``max``.
     :param rotor_average: ``hub`` (rotor centre) or ``area`` (area overlap for ``jensen``,
@@ -159,35 +171,88 @@ class PyWakeFarm:
         turbine: TurbineModel,
         deficit: Deficit = "niayifar",
         turbulence: Turbulence = "crespo-hernandez",
-        ambient_ti: float = 0.1,
+        ambient_ti: float | None = 0.1,
         k: float = 0.08,
         superposition: Superposition = "rss",
         rotor_average: RotorAverage = "area",
         wake: bool = True,
     ) -> None:
+        import py_wake
+
         if turbine.yaw != 0:
             raise ValueError("PyWakeFarm models unyawed turbines only (turbine.yaw = 0)")
         self.x = np.asarray(x, dtype=np.float64)
         self.y = np.asarray(y, dtype=np.float64)
         self.n = len(self.x)
         self.turbine = turbine
-        self.ambient_ti = float(ambient_ti)
+        self.ambient_ti = None if ambient_ti is None else float(ambient_ti)
         self.model = wind_farm_model(
-            turbine, deficit, turbulence, ambient_ti, k, superposition, rotor_average, wake
+            turbine, deficit, turbulence, self.ambient_ti, k, superposition, rotor_average, wake
         )
+        #: Whether :meth:`run` calls PyWake's propagation directly (the pinned release, whose
+        #: inputs it reproduces) or PyWake's public call (any other release).
+        self.direct = py_wake.__version__ == PYWAKE_VERSION
+        # What PyWake's call would rebuild every time: per-turbine positions, heights, types
+        # and diameters in PyWake's (turbine, time, speed) layout.
+        self._h_i = np.full(self.n, HUB_HEIGHT)
+        self._inputs = {
+            "x_ilk": self.x[:, None, None],
+            "y_ilk": self.y[:, None, None],
+            "h_ilk": self._h_i[:, None, None],
+            "h_i": self._h_i,
+            "type_i": np.zeros(self.n),
+            "D_i": np.full(self.n, turbine.diameter),
+        }
         #: Blocks already computed; the plant evaluates ahead and reuses them.
         self.memo = BlockMemo()
 
     def run(
-        self, speed: NDArray[np.float64], direction: NDArray[np.float64], alpha: NDArray[np.float64]
+        self,
+        speed: NDArray[np.float64],
+        direction: NDArray[np.float64],
+        alpha: NDArray[np.float64],
+        ti: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """One PyWake call: effective speeds and powers (W), shape (n, T).
+        """One PyWake evaluation: effective speeds and powers (W), shape (n, T).
 
         :param speed: free-stream speeds (m/s), shape (T,).
         :param direction: directions (deg), shape (T,).
         :param alpha: commanded inductions, shape (n, T).
+        :param ti: ambient turbulence intensities, shape (T,).
         """
+        if not self.direct:
+            return self.run_public(speed, direction, alpha, ti)
         n_t = speed.shape[0]
+        # The inputs PyWake's calc_wt_interaction hands its propagation for a uniform site in
+        # time mode (one flow case per minute, K = 1): the site's local wind is the free stream.
+        column = (1, n_t, 1)
+        induction = alpha[:, :, None]
+        ws_eff, _, _, _ = self.model._calc_wt_interaction(
+            wd=direction,
+            ws=speed,
+            time=np.arange(n_t),
+            WD_ilk=direction.reshape(column),
+            WS_ilk=speed.reshape(column),
+            WS_eff_ilk=None,
+            TI_ilk=ti.reshape(column),
+            TI_eff_ilk=ti.reshape(column) + 0.0,
+            induction_ilk=induction,
+            I=self.n,
+            L=n_t,
+            K=1,
+            **self._inputs,
+        )
+        power = self.model.windTurbines.power(ws=ws_eff, induction=induction)
+        return np.asarray(ws_eff)[:, :, 0], np.asarray(power)[:, :, 0]
+
+    def run_public(
+        self,
+        speed: NDArray[np.float64],
+        direction: NDArray[np.float64],
+        alpha: NDArray[np.float64],
+        ti: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`run` through PyWake's public call (``wfm(x, y, ...)``), for any release."""
         # Time-only arrays as (1, T): PyWake tests a leading axis of length n as per turbine.
         ws_eff, _, power, *_ = self.model(
             self.x,
@@ -196,7 +261,7 @@ class PyWakeFarm:
             wd=direction,
             time=True,
             induction=alpha,
-            TI=np.full((1, n_t), self.ambient_ti),
+            TI=ti[None, :],
             return_simulationResult=False,
         )
         return np.asarray(ws_eff)[:, :, 0], np.asarray(power)[:, :, 0]
@@ -208,25 +273,35 @@ class PyWakeFarm:
         """
         return np.asarray(direction, dtype=np.float64) % 360.0
 
-    def evaluate(self, speed: ArrayLike, direction: ArrayLike, alpha: ArrayLike) -> FarmState:
-        """Steady-state farm for each minute of a block, in one PyWake call.
+    def evaluate(
+        self, speed: ArrayLike, direction: ArrayLike, alpha: ArrayLike, ti: ArrayLike | None = None
+    ) -> FarmState:
+        """Steady-state farm for each minute of a block, in one PyWake evaluation.
 
         :param speed: free-stream speeds U_inf (m/s), shape (T,).
         :param direction: wind directions (deg), shape (T,) or scalar (not binned: PyWake
             takes any direction).
         :param alpha: commanded inductions after the safety rule, shape (n,) or (T, n); values
             outside the disk's ``[0, 1/2]`` are clamped to it.
+        :param ti: ambient turbulence intensity, shape (T,) or scalar; default the farm's
+            ``ambient_ti``.
         :return: the farm state of every minute, arrays of shape (T, n).
+        :raise ValueError: no ``ti`` for a farm without an ``ambient_ti``.
         """
         u_inf = np.atleast_1d(np.asarray(speed, dtype=np.float64))
         n_t = u_inf.shape[0]
         wd = np.broadcast_to(np.asarray(direction, dtype=np.float64), (n_t,)).copy()
+        if ti is None:
+            if self.ambient_ti is None:
+                raise ValueError("this farm takes the ambient turbulence intensity per call: pass ti")
+            ti = self.ambient_ti
+        intensity = np.broadcast_to(np.asarray(ti, dtype=np.float64), (n_t,)).copy()
         # A finite-difference step at a bound leaves the disk's range; a negative thrust would
         # cast a speed-up, which PyWake's squared-sum superposition refuses (an assertion).
         cmd = np.clip(
             np.broadcast_to(np.asarray(alpha, dtype=np.float64), (n_t, self.n)), INDUCTION_MIN, INDUCTION_MAX
         )
-        ws_eff, power = self.run(u_inf, wd, np.ascontiguousarray(cmd.T))
+        ws_eff, power = self.run(u_inf, wd, np.ascontiguousarray(cmd.T), intensity)
         u_rot = ws_eff.T.copy()
         return FarmState(
             alpha=effective_induction(u_rot, cmd, self.turbine), speed=u_rot, power=power.T / 1e6
