@@ -262,7 +262,7 @@ def test_memo_reuses_blocks_without_changing_them() -> None:
         ("crespo-hernandez", "max", "hub"),
     ],
 )
-def test_the_direct_path_is_pywakes_public_call(
+def test_the_shortcuts_are_pywakes_own_code(
     deficit: str, turbulence: str, combination: str, overlap: str
 ) -> None:
     config = preset("realistic-hifi").replace(
@@ -278,10 +278,34 @@ def test_the_direct_path_is_pywakes_public_call(
     alpha = rng.uniform(0.0, 0.5, (farm.n, minutes))
     ti = rng.uniform(0.02, 0.5, minutes)
     got = farm.run(speed, direction, alpha, ti)  # type: ignore[attr-defined]
-    want = farm.run_public(speed, direction, alpha, ti)  # type: ignore[attr-defined]
+    farm.direct = False  # type: ignore[attr-defined]  # PyWake's own code throughout
+    try:
+        want = farm.run(speed, direction, alpha, ti)  # type: ignore[attr-defined]
+    finally:
+        farm.direct = True  # type: ignore[attr-defined]
     for a, b in zip(got, want, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
     assert np.ptp(got[0][1:]) > 0  # the layout is waked: the comparison reads the wakes
+
+
+@needs_pywake
+def test_the_lean_interpolator_is_pywakes_to_the_last_bit() -> None:
+    from py_wake.rotor_avg_models import GaussianOverlapAvgModel
+
+    from sb3_wsis.physics.engines.pywake import RegularBilinear
+
+    grid = GaussianOverlapAvgModel().overlap_interpolator  # PyWake's table of the overlap
+    assert RegularBilinear.applies(grid)
+    rng = np.random.default_rng(2)
+    # Inside the table, beyond both ends of both axes (clipped) and on its nodes.
+    points = np.vstack(
+        [
+            np.c_[rng.uniform(-2.0, 23.0, 5000), rng.uniform(-2.0, 12.0, 5000)],
+            np.c_[np.round(rng.uniform(0, 20, 200), 2), np.round(rng.uniform(0, 10, 200), 2)],
+            [[0.0, 0.0], [20.0, 10.0], [20.0, 0.0], [0.0, 10.0]],
+        ]
+    )
+    np.testing.assert_array_equal(RegularBilinear(grid)(points), grid(points))
 
 
 @needs_pywake
@@ -303,7 +327,7 @@ def test_another_pywake_release_takes_the_public_call(monkeypatch: pytest.Monkey
 
 
 @needs_pywake
-def test_new_inductions_get_one_decision_of_minutes_and_held_ones_the_lookahead() -> None:
+def test_new_inductions_get_f_plus_one_minutes_and_held_ones_the_lookahead() -> None:
     config = preset("realistic-hifi").replace(**{"plant.ambient_ti": 0.0931})  # a farm of its own
     farm = build_farm(config)
     memo = farm.memo  # type: ignore[attr-defined]
@@ -321,7 +345,19 @@ def test_new_inductions_get_one_decision_of_minutes_and_held_ones_the_lookahead(
         plant.step(0.0)
         if plant._block_start == t:  # a block began at this minute
             lengths.append(len(plant._block_pw))
-    assert lengths == [5] * 21 + [240, 240, 15]  # 100 + 5 + 240 + 240 + 15 = 600 minutes
+    # f + 1 minutes for each new vector (the next decision's minute too), then the lookahead.
+    assert lengths == [6] * 21 + [240, 240, 14]  # 100 + 6 + 240 + 240 + 14 = 600 minutes
+    # The bi-level trainer reads P_W at the held inductions on a decision's minute before it
+    # commands new ones: that minute is in the first block, so each new vector is one call.
+    memo.clear()
+    plant.reset(series)
+    misses = memo.misses
+    for t in range(100):
+        if t % 5 == 0:
+            plant.farm_power()
+            plant.command_inductions(alphas[t // 5])
+        plant.step(0.0)
+    assert memo.misses - misses == 1 + 20  # the greedy start, then one per decision
     # The blocks are the same numbers as those of the fixed lookahead.
     memo.clear()
     adaptive = play_plant(config, series, alphas, 5)

@@ -19,8 +19,9 @@ Farm power is computed in vectorised blocks of minutes while the inductions hold
 coefficients are tabulated per direction bin), so a step costs microseconds. A block starts at
 ``f`` minutes and doubles while the inductions stay unchanged. The farm is the config's
 ``plant.engine`` (:func:`build_farm`); an engine with a memo (PyWake, milliseconds per call)
-is asked for ``f`` minutes of inductions new to the series and for its memo's ``lookahead``
-minutes of inductions the series has held before, and its blocks are reused whenever the
+is asked for ``f + 1`` minutes of inductions new to the series (a decision period and the
+next decision's minute) and for its memo's ``lookahead`` minutes of inductions the series has
+held before, and its blocks are reused whenever the
 series and the held inductions repeat. PyWake also reads the ambient turbulence intensity of
 each minute: the config's number, or with ``plant.ambient_ti: record`` the day's own
 (:attr:`WindSeries.turbulence_intensity`, clipped by
@@ -359,7 +360,10 @@ class Plant:
         key, alpha = self._series_key, self.alpha_command
         entry = memo.get(key, alpha, t)
         if entry is None:
-            stop = min(t + memo.span(key, alpha, self._f), self.minutes)
+            # A first block spans the decision period and the next decision's minute, which a
+            # learning upper agent's observation reads at the inductions still held (the
+            # bi-level trainer's): one call per new vector, none wasted on the old one.
+            stop = min(t + memo.span(key, alpha, self._f + 1), self.minutes)
             ti = None if self._ti is None else self._ti[t:stop]
             block = engine.evaluate(self.series.speed[t:stop], self.series.direction[t:stop], alpha, ti)
             entry = memo.put(key, alpha, t, block)

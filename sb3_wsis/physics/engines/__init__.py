@@ -65,8 +65,9 @@ class BlockMemo:
     How many minutes a miss evaluates (:meth:`span`): a long block costs more than a short one
     (on PyWake 240 minutes about twice 5), which is wasted on inductions that change at the
     next decision, as a learned upper level's do. So inductions new to the series get the
-    plant's first block (its decision period ``f``), and only inductions the series has held
-    before (held past their first block, or back again) get ``lookahead`` minutes.
+    plant's first block (its decision period and the next decision's minute), and only
+    inductions the series has held before (held past their first block, or back again) get
+    ``lookahead`` minutes.
 
     :param lookahead: minutes evaluated on a miss of inductions the series has held before.
     :param max_blocks: blocks kept.
@@ -105,7 +106,7 @@ class BlockMemo:
     def span(self, series: bytes, alpha: NDArray[np.float64], first: int) -> int:
         """Minutes to evaluate on a miss of ``alpha`` in ``series`` (see the class).
 
-        :param first: the length of a first block, the plant's decision period.
+        :param first: the length of a first block (the plant's: ``f + 1`` minutes).
         """
         if self.adaptive and (series, alpha.tobytes()) not in self._blocks:
             return min(first, self.lookahead)

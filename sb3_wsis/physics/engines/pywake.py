@@ -16,11 +16,15 @@ The farm is steady state per minute (no advection delay) and unyawed: no keyword
 ``yaw`` is ever passed, so PyWake's yaw models stay out. The ambient turbulence intensity is
 one number or one value per minute (:meth:`PyWakeFarm.evaluate`'s ``ti``).
 
-A call goes straight to PyWake's wake propagation (:meth:`PyWakeFarm.run`): PyWake's public
-call spends about a fifth of a short block's time building the inputs the propagation reads
-(a uniform site's local wind, defaults and checks), which for our farm are the same every
-call; with the pinned release the farm builds them itself, bit for bit the same
-(``tests/test_plant_engine.py``), and any other release takes the public call.
+Two shortcuts make a call cheaper, both bit for bit PyWake's numbers
+(``tests/test_plant_engine.py``) and both taken with the pinned release only (any other takes
+PyWake's own code): a call goes straight to PyWake's wake propagation
+(:meth:`PyWakeFarm.run`), skipping the inputs PyWake's public call rebuilds every time (a
+uniform site's local wind, defaults and checks, the same for every call of our farm); and the
+Gaussian rotor overlap reads PyWake's own overlap table through :class:`RegularBilinear`, the
+same bilinear interpolation as PyWake's general grid interpolator with its per-call set-up
+left out (that interpolation was about a fifth of a call). docs/benchmarks.md has the
+measurements.
 
 py_wake is imported when a farm is built, so the package works without it (the ``hifi`` extra).
 """
@@ -81,6 +85,78 @@ def power_ct_function(turbine: TurbineModel) -> Any:
     )
 
 
+class RegularBilinear:
+    """PyWake's ``GridInterpolator`` on a regular 2-D grid, linear, ``bounds='limit'``, leaner.
+
+    The same arithmetic in the same order (index and fraction of each coordinate, clipped to the
+    grid; the four corners' weights as products of the two fractions; their weighted values
+    summed corner by corner as PyWake's reduction does), without the general interpolator's
+    per-call set-up (method and bound checks, mesh of corner offsets, axis moves), which cost
+    more than the interpolation of the few points of one wake. Equal to PyWake's to the last
+    bit (``tests/test_plant_engine.py``).
+
+    :param grid: the PyWake interpolator to read (its grid origin ``x0``, steps ``dx``, sizes
+        ``n`` and values ``V``).
+    """
+
+    def __init__(self, grid: Any) -> None:
+        self.grid = grid
+        self.x0 = np.asarray(grid.x0, dtype=np.float64)
+        self.dx = np.asarray(grid.dx, dtype=np.float64)
+        self.last = np.asarray(grid.n, dtype=np.int64) - 1
+        self.values = np.asarray(grid.V)
+
+    @staticmethod
+    def applies(grid: Any) -> bool:
+        """Whether ``grid`` is the case this class reproduces (else use ``grid`` itself)."""
+        return bool(
+            len(grid.n) == 2
+            and len(grid.irregular_axes_indexes) == 0
+            and np.all(np.asarray(grid.method) == "linear")
+            and grid.bounds == "limit"
+            and np.asarray(grid.V).ndim == 2
+        )
+
+    def __call__(self, xp: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Interpolated values at the points ``xp``, shape (P, 2)."""
+        position = np.minimum(np.maximum((xp - self.x0) / self.dx, 0), self.last)
+        low = position.astype(int)
+        frac = position - low
+        high = np.minimum(low + 1, self.last)
+        a, b, a1, b1 = low[:, 0], low[:, 1], high[:, 0], high[:, 1]
+        f0, f1 = frac[:, 0], frac[:, 1]
+        g0, g1 = 1 - f0, 1 - f1
+        v = self.values
+        out: NDArray[np.float64] = ((g0 * g1 * v[a, b] + g0 * f1 * v[a, b1]) + f0 * g1 * v[a1, b]) + (
+            f0 * f1 * v[a1, b1]
+        )
+        return out
+
+
+def gaussian_overlap(lean: bool) -> Any:
+    """PyWake's ``GaussianOverlapAvgModel``, reading its table by :class:`RegularBilinear` while
+    its ``lean`` is true (PyWake's own interpolator otherwise)."""
+    from py_wake.rotor_avg_models import GaussianOverlapAvgModel
+
+    class LeanGaussianOverlap(GaussianOverlapAvgModel):  # type: ignore[misc]
+        """PyWake's Gaussian overlap model; ``lean``: its table read by :class:`RegularBilinear`."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.lean = lean
+
+        @property
+        def overlap_interpolator(self) -> Any:
+            grid = super().overlap_interpolator
+            if not self.lean or not RegularBilinear.applies(grid):
+                return grid
+            if getattr(self, "_lean_interpolator", None) is None:
+                self._lean_interpolator = RegularBilinear(grid)
+            return self._lean_interpolator
+
+    return LeanGaussianOverlap()
+
+
 def wind_farm_model(
     turbine: TurbineModel,
     deficit: Deficit = "niayifar",
@@ -90,11 +166,13 @@ def wind_farm_model(
     superposition: Superposition = "rss",
     rotor_average: RotorAverage = "area",
     wake: bool = True,
+    lean: bool = False,
 ) -> Any:
     """The PyWake ``PropagateDownwind`` model of the plant (see :class:`PyWakeFarm`).
 
     ``ambient_ti`` is the site's turbulence intensity (``None``: the site has none; every call
-    then passes its own, as :class:`PyWakeFarm` always does).
+    then passes its own, as :class:`PyWakeFarm` always does). ``lean``: the Gaussian overlap
+    reads its table through :class:`RegularBilinear` (the same numbers).
     """
     from py_wake.deficit_models.gaussian import (
         BastankhahGaussianDeficit,
@@ -104,7 +182,7 @@ def wind_farm_model(
     from py_wake.deficit_models.no_wake import NoWakeDeficit
     from py_wake.deficit_models.noj import NOJDeficit
     from py_wake.deficit_models.utils import ct2a_mom1d
-    from py_wake.rotor_avg_models import AreaOverlapAvgModel, GaussianOverlapAvgModel, RotorCenter
+    from py_wake.rotor_avg_models import AreaOverlapAvgModel, RotorCenter
     from py_wake.site import UniformSite
     from py_wake.superposition_models import LinearSum, MaxSum, SqrMaxSum, SquaredSum
     from py_wake.turbulence_models import CrespoHernandez
@@ -116,7 +194,7 @@ def wind_farm_model(
         avg = AreaOverlapAvgModel() if rotor_average == "area" else RotorCenter()
         wake_deficit: Any = NOJDeficit(k=k, ct2a=ct2a_mom1d, rotorAvgModel=avg)
     else:
-        avg = GaussianOverlapAvgModel() if rotor_average == "area" else RotorCenter()
+        avg = gaussian_overlap(lean) if rotor_average == "area" else RotorCenter()
         gaussian = {
             "niayifar": NiayifarGaussianDeficit,
             "bastankhah": BastankhahGaussianDeficit,
@@ -186,12 +264,14 @@ class PyWakeFarm:
         self.n = len(self.x)
         self.turbine = turbine
         self.ambient_ti = None if ambient_ti is None else float(ambient_ti)
+        pinned = py_wake.__version__ == PYWAKE_VERSION
         self.model = wind_farm_model(
-            turbine, deficit, turbulence, self.ambient_ti, k, superposition, rotor_average, wake
+            turbine, deficit, turbulence, self.ambient_ti, k, superposition, rotor_average, wake, lean=pinned
         )
-        #: Whether :meth:`run` calls PyWake's propagation directly (the pinned release, whose
-        #: inputs it reproduces) or PyWake's public call (any other release).
-        self.direct = py_wake.__version__ == PYWAKE_VERSION
+        # The Gaussian overlap the shortcuts switch (None for the hub and top-hat averages).
+        overlap = getattr(self.model.wake_deficitModel, "rotorAvgModel", None)
+        self._overlap: Any = overlap if hasattr(overlap, "lean") else None
+        self.direct = pinned
         # What PyWake's call would rebuild every time: per-turbine positions, heights, types
         # and diameters in PyWake's (turbine, time, speed) layout.
         self._h_i = np.full(self.n, HUB_HEIGHT)
@@ -205,6 +285,22 @@ class PyWakeFarm:
         }
         #: Blocks already computed; the plant evaluates ahead and reuses them.
         self.memo = BlockMemo()
+
+    @property
+    def direct(self) -> bool:
+        """Whether the shortcuts are on (the pinned release; off: PyWake's own code throughout).
+
+        On, :meth:`run` calls PyWake's propagation directly and the Gaussian overlap reads its
+        table by :class:`RegularBilinear`; off, :meth:`run` is :meth:`run_public` on PyWake's
+        own interpolator. Settable, to measure one against the other (``benchmarks/``).
+        """
+        return self._direct
+
+    @direct.setter
+    def direct(self, on: bool) -> None:
+        self._direct = bool(on)
+        if self._overlap is not None:
+            self._overlap.lean = self._direct
 
     def run(
         self,
