@@ -2,6 +2,7 @@
 
     python benchmarks/train_speed.py [--steps N] [--repeats R] [--threads T] [--adam MODE]
     python benchmarks/train_speed.py --before-after     # default settings vs the tuned ones
+    python benchmarks/train_speed.py --engines --preset realistic-hifi   # Jensen vs PyWake plant
 
 Both train on the lower environment (``sb3_wsis/WSISLower-v0``, one step = one minute) with
 the same networks (default the seed's 400-300-400, ReLU) and batch size (32). ``--warmup``
@@ -19,6 +20,13 @@ interleaved repeats, and the ratios. Goal (issue 10): PAMA-DDPG >= 1.5x stock DD
 (``default``: torch's choice, the per-tensor loop on CPU; ``foreach``; ``fused``), for both.
 ``--hog N`` runs N busy-looping processes meanwhile, to measure on cores shared with other work
 (a CI runner, a parallel test suite) reproducibly.
+
+``--engines`` (a preset on an engine with a memo, PyWake): PAMA-DDPG only, on three plants in
+turn within each repeat: the Jensen plant of the same config (``plant.engine: jensen``), the
+PyWake plant as before issue 11's speed work and as it is (``benchmarks/env_step.py
+--before-after`` says what changed). The upper agent commands new inductions at every
+decision, so each of them is one PyWake evaluation. ``--cpu-time`` times the process's CPU
+instead of the wall clock (on shared cores the wall clock also holds the waits for a core).
 """
 
 from __future__ import annotations
@@ -28,6 +36,7 @@ import multiprocessing
 import platform
 import statistics
 import time
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -82,15 +91,72 @@ def pama_rate(args: argparse.Namespace, seed: int) -> float:
     lower = AgentSettings("CentralisedCriticPolicy", dict(kwargs, omega_f=0.1), "normal", 0.1)
     if args.pama_ieee:
         upper, lower = (a.with_kwargs(flush_denormals=False) for a in (upper, lower))
-    trainer = BilevelTrainer(args.preset, upper, lower, config_overrides=overrides(args), seed=seed)
+    settings = overrides(args)
+    if getattr(args, "jensen", False):  # --engines: the same config on the Jensen plant
+        settings["plant.engine"] = "jensen"
+    trainer = BilevelTrainer(args.preset, upper, lower, config_overrides=settings, seed=seed)
+    clock = time.process_time if getattr(args, "cpu_time", False) else time.perf_counter
     trainer.learn(args.warmup)
-    t0 = time.perf_counter()
+    t0 = clock()
     trainer.learn(args.warmup + args.steps)
-    return args.steps / (time.perf_counter() - t0)
+    return args.steps / (clock() - t0)
 
 
-def overrides(args: argparse.Namespace) -> dict[str, float | int]:
+def overrides(args: argparse.Namespace) -> dict[str, float | int | str]:
     return {"reward.scale": 0.01, "episode.minutes": args.minutes}
+
+
+def engines(args: argparse.Namespace) -> None:
+    """PAMA-DDPG's steps/s on the Jensen twin, PyWake before and PyWake after, interleaved,
+    and the share of each PyWake run's CPU time spent evaluating the farm."""
+    import py_wake
+
+    from sb3_wsis.physics.engines.pywake import PYWAKE_VERSION
+    from sb3_wsis.system.config import load_config
+    from sb3_wsis.system.plant import build_farm
+
+    if args.threads:
+        th.set_num_threads(args.threads)
+    config = load_config(args.preset).replace(**overrides(args))
+    if config.plant.engine == "jensen":
+        raise SystemExit(f"--engines compares engines with a memo; preset {args.preset} runs on Jensen")
+    farm: Any = build_farm(config)  # the one farm (cached per config) every trainer below plays
+    evaluate, spent = farm.evaluate, [0.0, 0]
+
+    def timed(*a: Any) -> Any:  # the plant calls farm.evaluate: count its CPU time and calls
+        t0 = time.process_time()
+        try:
+            return evaluate(*a)
+        finally:
+            spent[0] += time.process_time() - t0
+            spent[1] += 1
+
+    farm.evaluate = timed
+    jensen = argparse.Namespace(**{**vars(args), "jensen": True})
+    rates: dict[str, list[float]] = {"jensen": [], "before": [], "after": []}
+    shares: dict[str, list[float]] = {"before": [], "after": []}
+    for r in range(args.repeats):
+        rates["jensen"].append(pama_rate(jensen, r))
+        for mode in ("before", "after"):
+            farm.memo.adaptive = mode == "after"
+            farm.direct = mode == "after" and py_wake.__version__ == PYWAKE_VERSION
+            # The same seed replays the same days and inductions: a memo kept from the run
+            # before would answer every call.
+            farm.memo.clear()
+            spent[:] = [0.0, 0]
+            t0 = time.process_time()
+            rates[mode].append(pama_rate(args, r))
+            shares[mode].append(spent[0] / (time.process_time() - t0))
+            print(f"  {mode}: {spent[1]} PyWake evaluations, {1e3 * spent[0] / max(spent[1], 1):.2f} ms each")
+        print("  repeat", r, {k: round(v[-1], 1) for k, v in rates.items()}, flush=True)
+    med = {k: statistics.median(v) for k, v in rates.items()}
+    share = {k: 100 * statistics.median(v) for k, v in shares.items()}
+    print(
+        f"PAMA-DDPG steps/s (medians): Jensen {med['jensen']:.1f}, PyWake before {med['before']:.1f}, "
+        f"PyWake after {med['after']:.1f}; after / before {med['after'] / med['before']:.3f}, "
+        f"Jensen / after {med['jensen'] / med['after']:.3f}; PyWake's share of a run's CPU time "
+        f"(warm-up and timed steps): before {share['before']:.1f} %, after {share['after']:.1f} %"
+    )
 
 
 def measure(args: argparse.Namespace) -> tuple[float, float, float]:
@@ -145,6 +211,12 @@ def main() -> None:
         "--pama-ieee", action="store_true", help="PAMA-DDPG keeps IEEE subnormals (flush_denormals: false)"
     )
     parser.add_argument("--hog", type=int, default=0, help="busy processes running meanwhile (shared cores)")
+    parser.add_argument(
+        "--engines", action="store_true", help="PAMA-DDPG on the Jensen plant, PyWake before and after"
+    )
+    parser.add_argument(
+        "--cpu-time", action="store_true", help="PAMA-DDPG's steps per CPU second (with --engines)"
+    )
     args = parser.parse_args()
     hogs = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(args.hog)]
     for hog in hogs:
@@ -155,7 +227,9 @@ def main() -> None:
         f"{args.hog} busy processes beside"
     )
     try:
-        if args.before_after:
+        if args.engines:
+            engines(args)
+        elif args.before_after:
             args.threads, args.adam = 0, "default"
             report("before (torch defaults)", args, *measure(args))
             args.threads, args.adam = 1, "fused"
