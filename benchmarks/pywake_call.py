@@ -3,15 +3,17 @@
     python benchmarks/pywake_call.py [--repeats R] [--preset realistic-hifi] [--wall]
     python benchmarks/pywake_call.py --profile [--calls N]
 
-Times :meth:`~sb3_wsis.physics.engines.pywake.PyWakeFarm.evaluate` for blocks of 5, 60, 240
-and 1,440 minutes at new random inductions in three ways: PyWake's own code (its public call
-and its grid interpolator: ``direct`` off, the plant before issue 11's speed work), the direct
-propagation call alone (PyWake's interpolator kept), and both shortcuts (``direct`` on, the
-plant now). Interleaved in one process: each repeat times every case once, in turn, so a loaded
-machine slows all alike. Prints median milliseconds of the process's CPU time (``--wall``: of
-the wall clock, which on cores shared with other work also holds the waits for a core, as long
-as a short call) and ratios of medians. ``--profile`` runs cProfile over ``--calls`` evaluations
-of 5 minutes with both shortcuts and prints the share of their time in PyWake's parts.
+Times :meth:`~sb3_wsis.physics.engines.pywake.PyWakeFarm.evaluate` for blocks of 6 (a new
+induction vector's first block), 60, 240 and 1,440 minutes at new random inductions in three
+ways: PyWake's own code (its public call and its grid interpolator; ``direct`` off: the plant
+before issue 11's speed work), the direct propagation call alone (PyWake's interpolator kept),
+and both shortcuts (``direct`` on: the plant now). Interleaved in one process: each repeat
+times every case once, in turn, so a loaded machine slows all alike. Prints median
+milliseconds of the process's CPU time (``--wall``: of the wall clock, which on cores shared
+with other work also holds the waits for a core, as long as a short call) and ratios of
+medians. ``--profile`` runs cProfile over ``--calls`` evaluations of 6 minutes (``--path``:
+``both`` shortcuts, default, or ``own``: PyWake's own code) and prints the share of their time
+in PyWake's parts.
 """
 
 from __future__ import annotations
@@ -33,13 +35,14 @@ from sb3_wsis.physics.engines.pywake import PyWakeFarm
 from sb3_wsis.system.config import load_config
 from sb3_wsis.system.plant import build_farm
 
-BLOCKS = (5, 60, 240, 1440)
+BLOCKS = (6, 60, 240, 1440)  # 6: a new vector's first block (f + 1)
 
 #: Parts of a call in the profile: (label, file suffix, function name); cumulative times.
 PARTS = (
     ("PyWake's propagation (everything below)", "engineering_models.py", "_propagate_deficit"),
     ("  wake deficit with its Gaussian-overlap rotor average", "deficit_model.py", "__call__"),
-    ("    of which the overlap table's interpolation", "grid_interpolator.py", "__call__"),
+    ("    of which the overlap table's interpolation (PyWake's)", "grid_interpolator.py", "__call__"),
+    ("    of which the overlap table's interpolation (RegularBilinear)", "pywake.py", "__call__"),
     ("  added turbulence with its area-overlap rotor average", "turbulence_model.py", "__call__"),
     ("  our turbine's power and thrust (PyWake calls them)", "pywake.py", "power_ct"),
     ("  down- and cross-wind distances", "distance.py", "__call__"),
@@ -86,11 +89,12 @@ def timings(farm: PyWakeFarm, repeats: int, clock: Callable[[], float]) -> None:
         print(f"{minutes} | {ms} | {both / own:.2f} | {own / old:.2f} | {both / old:.2f}")
 
 
-def profile(farm: PyWakeFarm, calls: int) -> None:
+def profile(farm: PyWakeFarm, calls: int, path: str) -> None:
+    set_path(farm, path, farm.direct)
     rng = np.random.default_rng(1)
     for _ in range(3):  # the first call loads PyWake's overlap table: not a call's cost
         farm.evaluate(*inputs(rng, farm.n, 5))
-    blocks = [inputs(rng, farm.n, 5) for _ in range(calls)]
+    blocks = [inputs(rng, farm.n, 6) for _ in range(calls)]
     profiler = cProfile.Profile(time.process_time)  # CPU time: the machine may be busy
     profiler.enable()
     for block in blocks:
@@ -98,14 +102,16 @@ def profile(farm: PyWakeFarm, calls: int) -> None:
     profiler.disable()
     stats = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
     total = sum(tt for (_, _, name), (_, _, tt, _, _) in stats.items())
-    print(f"{calls} evaluations of 5 minutes, {1e3 * total / calls:.2f} ms of CPU each under cProfile")
+    print(
+        f"{calls} evaluations of 6 minutes ({path}), {1e3 * total / calls:.2f} ms of CPU each under cProfile"
+    )
     for label, suffix, function in PARTS:
         cumulative = sum(
             ct
             for (file, _, name), (_, _, _, ct, _) in stats.items()
             if file.endswith(suffix) and name == function
         )
-        print(f"{label:58s} {100 * cumulative / total:5.1f} %")
+        print(f"{label:66s} {100 * cumulative / total:5.1f} %")
 
 
 def main() -> None:
@@ -114,6 +120,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--calls", type=int, default=300)
+    parser.add_argument("--path", choices=PATHS, default="both", help="the code path --profile runs")
     parser.add_argument("--wall", action="store_true", help="time the wall clock, not the process's CPU")
     args = parser.parse_args()
     farm = build_farm(load_config(args.preset))
@@ -123,7 +130,7 @@ def main() -> None:
         f"python {platform.python_version()}, numpy {np.__version__}, preset {args.preset}, {farm.n} turbines"
     )
     if args.profile:
-        profile(farm, args.calls)
+        profile(farm, args.calls, args.path)
     else:
         timings(farm, args.repeats, time.perf_counter if args.wall else time.process_time)
 

@@ -284,7 +284,7 @@ def test_the_shortcuts_are_pywakes_own_code(
     finally:
         farm.direct = True  # type: ignore[attr-defined]
     for a, b in zip(got, want, strict=True):
-        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
+        np.testing.assert_array_equal(a, b)  # the same operations on the same numbers
     assert np.ptp(got[0][1:]) > 0  # the layout is waked: the comparison reads the wakes
 
 

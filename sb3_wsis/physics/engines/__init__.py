@@ -63,11 +63,11 @@ class BlockMemo:
     computed again. Least recently used keys go first.
 
     How many minutes a miss evaluates (:meth:`span`): a long block costs more than a short one
-    (on PyWake 240 minutes about twice 5), which is wasted on inductions that change at the
-    next decision, as a learned upper level's do. So inductions new to the series get the
-    plant's first block (its decision period and the next decision's minute), and only
-    inductions the series has held before (held past their first block, or back again) get
-    ``lookahead`` minutes.
+    (on PyWake 240 minutes about 1.2 times 6, docs/benchmarks.md), which is wasted on
+    inductions that change at the next decision, as a learned upper level's do. So inductions
+    new to the series get the plant's first block (its decision period and the next
+    decision's minute), and only inductions the series has held before (held past their first
+    block, or back again) get ``lookahead`` minutes.
 
     :param lookahead: minutes evaluated on a miss of inductions the series has held before.
     :param max_blocks: blocks kept.

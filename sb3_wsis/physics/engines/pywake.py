@@ -23,7 +23,7 @@ PyWake's own code): a call goes straight to PyWake's wake propagation
 uniform site's local wind, defaults and checks, the same for every call of our farm); and the
 Gaussian rotor overlap reads PyWake's own overlap table through :class:`RegularBilinear`, the
 same bilinear interpolation as PyWake's general grid interpolator with its per-call set-up
-left out (that interpolation was about a fifth of a call). docs/benchmarks.md has the
+left out (it saves about a sixth of a short call's CPU time). docs/benchmarks.md has the
 measurements.
 
 py_wake is imported when a farm is built, so the package works without it (the ``hifi`` extra).
