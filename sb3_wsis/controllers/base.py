@@ -22,7 +22,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.system.config import WSISConfig
 from sb3_wsis.system.plant import turbine_model
 from sb3_wsis.system.spaces import ActionScaling
@@ -42,7 +42,7 @@ class EpisodeContext:
     :param config: the system config.
     :param series: the episode's one-minute inputs (true wind and price): the window of the day
         the plant plays (a day without a price of its own sells at the config's ``grid.price``,
-        :meth:`~sb3_wsis.data.days.WindDay.prices`).
+        :meth:`~sb3_wsis.data.wind_day.WindDay.prices`).
     :param day: the day's name.
     """
 

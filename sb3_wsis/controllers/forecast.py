@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from scipy.signal import lfilter
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.errors import ConfigError
 from sb3_wsis.physics.turbine import clip_induction
 from sb3_wsis.system.config import WSISConfig

@@ -4,10 +4,14 @@
   ``PROVENANCE.md``); :func:`load_cleaned_met_mast`: the same after :func:`clean_record`.
 - :func:`load_user_csv`: a user's record in the same raw format.
 - :func:`to_minutes`: 10-minute (block) statistics to one-minute wind.
-- :class:`DayCatalog`, :func:`catalog`, :func:`build_day`, :func:`resolve_days`, :func:`day_seed`,
-  :class:`Synthesis`: the test, validation and training days and their one-minute
-  :class:`WindDay`, the one day type from the record to the plant (:class:`CleanedRecord` is the
-  whole cleaned record, at its own interval, that the days are cut from).
+- :class:`WindDay` (``wind_day.py``): one-minute wind of a day, the one day type from the record
+  to the plant (:class:`CleanedRecord` is the whole cleaned record, at its own interval, that the
+  days are cut from).
+- :class:`DayCatalog`, :func:`catalog` (``split.py``): the test, validation and training days.
+- :func:`build_day`, :class:`Synthesis`, :func:`day_seed` (``day_synthesis.py``): one day of the
+  record as one-minute wind, its turbulence seeded by the date.
+- :func:`resolve_days` (``day_names.py``): the days a ``--days`` text names.
+- ``days.py``: all of the four above under one name, for users and tests.
 
 ``docs/data.md`` documents the rules and the numbers they give on the shipped record.
 """
@@ -15,20 +19,13 @@
 from __future__ import annotations
 
 from sb3_wsis.data.cleaning import CleanedRecord, clean_record
-from sb3_wsis.data.days import (
-    DayCatalog,
-    Synthesis,
-    WindDay,
-    build_day,
-    catalog,
-    day_seed,
-    resolve_days,
-    split_table,
-    user_catalog,
-)
+from sb3_wsis.data.day_names import resolve_days
+from sb3_wsis.data.day_synthesis import Synthesis, build_day, day_seed
 from sb3_wsis.data.record import load_cleaned_met_mast, load_met_mast
+from sb3_wsis.data.split import DayCatalog, catalog, split_table, user_catalog
 from sb3_wsis.data.synthesis import to_minutes
 from sb3_wsis.data.user_csv import load_user_csv
+from sb3_wsis.data.wind_day import WindDay
 
 __all__ = [
     "CleanedRecord",

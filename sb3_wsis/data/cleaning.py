@@ -56,7 +56,7 @@ frame has prices) after repair and at most ``max_repaired_share`` of its speeds 
 configuration, keep the direction fixed: excluding the 105 otherwise complete days of the vane
 failure would throw away a sixth of the record for a quantity that is not used. Consumers that use
 the measured direction must ask for ``direction_valid`` days (see
-:attr:`sb3_wsis.data.days.DayCatalog.train_days_with_direction`). Every excluded day stays in
+:attr:`sb3_wsis.data.split.DayCatalog.train_days_with_direction`). Every excluded day stays in
 :attr:`CleanedRecord.days` with the reason; nothing is dropped silently.
 """
 
@@ -108,7 +108,7 @@ class CleanedRecord:
     """A record on a regular grid after cleaning, and the verdict on each calendar day.
 
     Treat the frames as read-only: :func:`sb3_wsis.data.record.load_cleaned_met_mast` hands out
-    copies, but a :class:`~sb3_wsis.data.days.DayCatalog` shares the instance it was built from.
+    copies, but a :class:`~sb3_wsis.data.split.DayCatalog` shares the instance it was built from.
 
     :param frame: one row per grid slot (index ``timestamp``, the period start), columns ``speed``
         (m/s), ``speed_std`` (m/s), ``direction`` (degrees in [0, 360)), ``repaired`` (bool, the

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import BaseController, EpisodeContext
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.envs.rendering import render_frame
 from sb3_wsis.errors import ConfigError

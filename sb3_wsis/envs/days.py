@@ -4,8 +4,8 @@ A :class:`DaySource` is either the training pool (every episode draws a day and 
 turbulence from the environment's generator: the same seed gives the same episodes) or a fixed
 list of days (validation, test, named dates or a user's CSV), each synthesised once with a
 turbulence seed derived from the config's ``data.seed`` and the date, so that every controller
-sees the very same test day. Either way a day is a :class:`~sb3_wsis.data.days.WindDay`, and an
-episode on it is its :meth:`~sb3_wsis.data.days.WindDay.window` from the start minute: the very
+sees the very same test day. Either way a day is a :class:`~sb3_wsis.data.wind_day.WindDay`, and an
+episode on it is its :meth:`~sb3_wsis.data.wind_day.WindDay.window` from the start minute: the very
 object the plant and the controllers read.
 """
 
@@ -17,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from sb3_wsis.data.days import Synthesis, WindDay, catalog_for, resolve_days
+from sb3_wsis.data.day_names import resolve_days
+from sb3_wsis.data.day_synthesis import Synthesis
+from sb3_wsis.data.split import catalog_for
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.errors import DataError
 from sb3_wsis.system.config import WSISConfig
 
@@ -31,7 +34,7 @@ def apply_data_rules(day: WindDay, config: WSISConfig) -> WindDay:
 
 def to_series(day: WindDay, config: WSISConfig, start: int = 0, minutes: int | None = None) -> WindDay:
     """Deprecated: ``day.window(start, minutes or config.episode.minutes)``
-    (:meth:`~sb3_wsis.data.days.WindDay.window`), the episode the plant reads.
+    (:meth:`~sb3_wsis.data.wind_day.WindDay.window`), the episode the plant reads.
 
     :param day: the day (already under :func:`apply_data_rules`).
     :param config: the config (the episode's length).

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import Action, EpisodeContext
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.envs.base import ConfigLike, WSISEnv
 from sb3_wsis.physics.rewards import induction_penalty
 from sb3_wsis.system.plant import MinuteRecord

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from pettingzoo import AECEnv, ParallelEnv
 
 from sb3_wsis.controllers.base import EpisodeContext, GreedyUpper
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.envs.base import ConfigLike, minute_record
 from sb3_wsis.envs.lower import WSISLowerEnv
 from sb3_wsis.errors import ActionError

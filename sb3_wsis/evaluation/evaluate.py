@@ -30,7 +30,7 @@ import pandas as pd
 from sb3_wsis.common.io import folder_error, write_folder, write_numbered_folder
 from sb3_wsis.common.versions import versions
 from sb3_wsis.controllers.base import Team
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.evaluation.metrics import mean_metrics, relative
 from sb3_wsis.evaluation.runner import EpisodeResult, play_day
 from sb3_wsis.system.config import WSISConfig, dump_config

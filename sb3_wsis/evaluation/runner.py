@@ -16,7 +16,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from sb3_wsis.controllers.base import Action, BaseController, EpisodeContext, GreedyUpper, IdleLower, Team
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.envs.base import minute_record
 from sb3_wsis.envs.joint import WSISJointEnv
 from sb3_wsis.envs.lower import WSISLowerEnv

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from sb3_wsis.controllers.registry import make_team
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.envs.days import DaySource
 from sb3_wsis.evaluation.evaluate import evaluate, write_run
 from sb3_wsis.evaluation.runner import play_day

@@ -44,7 +44,7 @@ def plant_turbulence_intensity(record_ti: ArrayLike) -> NDArray[np.float64]:
     """The ambient turbulence intensity the plant passes to its engine: ``record_ti`` clipped.
 
     :param record_ti: the record's speed standard deviation over the mean speed, per minute
-        (:attr:`~sb3_wsis.data.days.WindDay.turbulence_intensity`).
+        (:attr:`~sb3_wsis.data.wind_day.WindDay.turbulence_intensity`).
     :return: the same clipped to :data:`RECORD_TI_RANGE`.
     """
     lo, hi = RECORD_TI_RANGE

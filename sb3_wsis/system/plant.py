@@ -24,7 +24,7 @@ next decision's minute) and for its memo's ``lookahead`` minutes of inductions t
 held before, and its blocks are reused whenever the
 series and the held inductions repeat. PyWake also reads the ambient turbulence intensity of
 each minute: the config's number, or with ``plant.ambient_ti: record`` the day's own
-(:attr:`~sb3_wsis.data.days.WindDay.turbulence_intensity`, clipped by
+(:attr:`~sb3_wsis.data.wind_day.WindDay.turbulence_intensity`, clipped by
 :func:`~sb3_wsis.system.engines.plant_turbulence_intensity`).
 """
 
@@ -37,7 +37,7 @@ from typing import TypedDict, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sb3_wsis.data.days import WindDay
+from sb3_wsis.data.wind_day import WindDay
 from sb3_wsis.errors import ActionError, DataError
 from sb3_wsis.physics.battery import DT_HOURS, Battery
 from sb3_wsis.physics.degradation import degradation_coefficient, degradation_cost, lifetime_throughput
@@ -116,8 +116,8 @@ PER_TURBINE_KEYS = ("alpha", "turbine_speed", "turbine_power", "alpha_command")
 
 
 class WindSeries(WindDay):
-    """Deprecated: an episode's inputs are a :class:`~sb3_wsis.data.days.WindDay` (usually a
-    :meth:`~sb3_wsis.data.days.WindDay.window` of the day an environment plays).
+    """Deprecated: an episode's inputs are a :class:`~sb3_wsis.data.wind_day.WindDay` (usually a
+    :meth:`~sb3_wsis.data.wind_day.WindDay.window` of the day an environment plays).
 
     ``WindSeries(speed, direction, price, name)`` still builds that day (no date, source
     ``"WindSeries"``) and warns.
@@ -240,7 +240,7 @@ class Plant:
         """Start an episode on ``series``, every minute of it.
 
         :param series: the episode's one-minute wind and price (an environment passes the
-            :meth:`~sb3_wsis.data.days.WindDay.window` of its day; a day without a price of its
+            :meth:`~sb3_wsis.data.wind_day.WindDay.window` of its day; a day without a price of its
             own sells at the config's ``grid.price``).
         :param alpha: initial commanded inductions (default greedy ``cos(yaw)/3``).
         :param energy: initial stored energy (MWh, default the config's ``e_initial``).
