@@ -30,6 +30,8 @@ def test_names_win_over_files_of_the_same_name(tmp_path, monkeypatch):
         _write_days(tmp_path / name, 1)
     assert [d.name for d in resolve_days("test")] == TEST_NAMES
     assert [d.name for d in resolve_days("low, 2016-05-01")] == ["low", "2016-05-01"]
+    # Such a file is reached through a slash.
+    assert [d.name for d in resolve_days("./test")] == ["2021-06-01"]
 
 
 def test_an_existing_file_is_a_path_without_a_slash_or_an_extension(tmp_path, monkeypatch):
