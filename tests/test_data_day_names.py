@@ -74,3 +74,13 @@ def test_the_facade_gives_the_very_objects_of_the_new_homes():
         (home,) = [m for m in homes if name in m.__all__]
         assert getattr(days, name) is getattr(home, name), name
     assert sorted(days.__all__) == sorted(n for m in homes for n in m.__all__ if n != "as_date")
+
+
+def test_the_training_pool_is_named_in_any_case() -> None:
+    from sb3_wsis.envs.days import DaySource
+    from sb3_wsis.system.config import preset
+
+    config = preset("realistic")
+    for spec in ("train", "TRAIN", " Train "):
+        assert DaySource(config, spec).training, spec
+    assert not DaySource(config, "test").training

@@ -60,7 +60,9 @@ class DaySource:
 
     def __init__(self, config: WSISConfig, days: str | Sequence[WindDay] = "train") -> None:
         self.config = config
-        self.training = isinstance(days, str) and days == "train"
+        # Names are case-blind everywhere else in the day language (resolve_days): "TRAIN" is
+        # the pool too, not the pool's days replayed with one turbulence draw each.
+        self.training = isinstance(days, str) and days.strip().lower() == "train"
         self._days: list[WindDay] = []
         if self.training:
             # Read (and for a user's CSV, split) once: every episode draws from it, synthesised
