@@ -35,6 +35,8 @@ distributed = pytest.importorskip("distributed")
 #: test_reproduce's smoke settings on one test day, the comparison part only.
 TINY = replace(SMOKE, name="tiny", test_days="low", parts=("comparison",))
 
+#: The fake pieces, for a local pool, a local cluster and the hosts of tests/test_hosts.py: each
+#: records where it ran (a Dask worker's address, else ``pool``), once a line per run.
 JOB_MODULE = """
 import json
 import os
@@ -42,10 +44,18 @@ import time
 from pathlib import Path
 
 
+def where():
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):  # not in a Dask worker
+        return "pool"
+
+
 def count(out_dir, name, root, pause=0.0, deps=None):
-    marker = Path(root) / f"{name}.runs"
-    n = int(marker.read_text()) + 1 if marker.exists() else 1
-    marker.write_text(str(n))
+    with open(Path(root) / f"{name}.runs", "a") as f:
+        f.write(where() + "\\n")
     time.sleep(pause)
     return {"value": len(name) + sum(d["value"] for d in (deps or {}).values())}
 
@@ -61,7 +71,7 @@ def steps(out_dir, root, total, every, pause, deps=None):
     checkpoint = Path(out_dir) / "checkpoint.json"
     start = json.loads(checkpoint.read_text())["step"] if checkpoint.exists() else 0
     with open(Path(root) / "attempts.txt", "a") as f:
-        f.write(f"{os.getpid()} {start}\\n")
+        f.write(f"{where()} {os.getpid()} {start}\\n")
     for step in range(start, total):
         time.sleep(pause)
         with open(Path(root) / "steps.txt", "a") as f:
@@ -147,7 +157,21 @@ def job_module(cluster: Cluster, monkeypatch: pytest.MonkeyPatch) -> str:
 
 def runs(root: Path, name: str) -> int:
     path = root / f"{name}.runs"
-    return int(path.read_text()) if path.exists() else 0
+    return len(path.read_text().splitlines()) if path.exists() else 0
+
+
+def resumed_from_its_checkpoint(root: Path, total: int, every: int) -> tuple[list[str], int, int]:
+    """Check the ``steps`` piece ran twice, the second time from the first one's last checkpoint
+    (only the steps after it redone); return where each attempt ran and the two processes."""
+    attempts = [line.split() for line in (root / "attempts.txt").read_text().splitlines()]
+    (where_first, first, start), (where_second, second, resumed) = attempts
+    assert int(start) == 0 and second != first
+    ran = [tuple(map(int, line.split())) for line in (root / "steps.txt").read_text().splitlines()]
+    before = [s for pid, s in ran if pid == int(first)]
+    assert int(resumed) > 0 and int(resumed) % every == 0
+    assert [s for pid, s in ran if pid == int(second)] == list(range(int(resumed), total))
+    assert before == list(range(len(before))) and 0 <= len(before) - int(resumed) < every
+    return [where_first, where_second], int(first), int(second)
 
 
 def comparable(run: Path) -> dict[str, Any]:
@@ -210,7 +234,7 @@ def test_a_worker_killed_during_a_piece_costs_that_piece_its_steps_since_the_che
     def kill_during_the_long_piece() -> None:
         steps = root / "steps.txt"
         wait_for(lambda: steps.is_file() and len(steps.read_text().split("\n")) > 5, 120, "5 steps")
-        pid = int((root / "attempts.txt").read_text().split()[0])
+        pid = int((root / "attempts.txt").read_text().split()[1])
         os.kill(pid, signal.SIGKILL)
         killed.append(pid)
 
@@ -220,15 +244,9 @@ def test_a_worker_killed_during_a_piece_costs_that_piece_its_steps_since_the_che
         out = run_jobs(jobs, root, executor=executor)
     killer.join()
     assert {k: o.status for k, o in out.items()} == dict.fromkeys(("a", "b", "long", "after"), "done")
-    attempts = [tuple(map(int, line.split())) for line in (root / "attempts.txt").read_text().splitlines()]
-    (first, start), (second, resumed) = attempts
-    assert [first] == killed and second != first and start == 0
     # The second attempt went on from the last checkpoint: only the steps after it are redone.
-    ran = [tuple(map(int, line.split())) for line in (root / "steps.txt").read_text().splitlines()]
-    before = [s for pid, s in ran if pid == first]
-    assert resumed > 0 and resumed % every == 0
-    assert [s for pid, s in ran if pid == second] == list(range(resumed, total))
-    assert before == list(range(len(before))) and 0 <= len(before) - resumed < every
+    _, first, _ = resumed_from_its_checkpoint(root, total, every)
+    assert [first] == killed
     # Nothing else was lost or run twice, and a second submission finds everything done.
     assert runs(root, "a") == runs(root, "b") == runs(root, "after") == 1
     with DaskExecutor(cluster.address) as executor:

@@ -21,7 +21,7 @@ from typing import IO, Any
 import pytest
 
 from sb3_wsis.reproduce.command import reproduce
-from tests.test_executor import TINY, comparable, wait_for
+from tests.test_executor import JOB_MODULE, TINY, comparable, resumed_from_its_checkpoint, runs, wait_for
 
 pytest.importorskip("distributed")
 
@@ -87,39 +87,6 @@ def lost(address, root):
 
 if __name__ == "__main__":
     print(json.dumps(globals()[sys.argv[1]](*sys.argv[2:])))
-"""
-
-#: The pieces of the lost-host test; each records the worker (host address) it ran on.
-JOBS = """
-import json
-import os
-import time
-from pathlib import Path
-
-from distributed import get_worker
-
-
-def count(out_dir, name, root, deps=None):
-    with open(Path(root) / f"{name}.runs", "a") as f:
-        f.write(get_worker().address + "\\n")
-    return {"value": len(name)}
-
-
-def steps(out_dir, root, total, every, pause, deps=None):
-    # A training in miniature: it checkpoints every `every` steps and resumes from its checkpoint.
-    checkpoint = Path(out_dir) / "checkpoint.json"
-    start = json.loads(checkpoint.read_text())["step"] if checkpoint.exists() else 0
-    with open(Path(root) / "attempts.txt", "a") as f:
-        f.write(f"{get_worker().address} {os.getpid()} {start}\\n")
-    for step in range(start, total):
-        time.sleep(pause)
-        with open(Path(root) / "steps.txt", "a") as f:
-            f.write(f"{os.getpid()} {step}\\n")
-        if (step + 1) % every == 0:
-            tmp = checkpoint.with_suffix(".tmp")
-            tmp.write_text(json.dumps({"step": step + 1}))
-            os.replace(tmp, checkpoint)
-    return {"value": total}
 """
 
 
@@ -203,7 +170,7 @@ def hosts(tmp_path: Path) -> Iterator[Hosts]:
     modules = tmp_path / "modules"
     modules.mkdir()
     (modules / "wsis_hosts_driver.py").write_text(DRIVER)
-    (modules / "wsis_host_jobs.py").write_text(JOBS)
+    (modules / "wsis_host_jobs.py").write_text(JOB_MODULE)
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(modules), *sys.path]),
@@ -275,15 +242,9 @@ def test_a_host_lost_during_a_piece_costs_that_piece_its_steps_since_the_checkpo
     # The scheduler dropped the lost host; the piece went on on the other one, from its checkpoint.
     (survivor,) = (h for h in WORKERS if h != host)
     assert [w.rsplit(":", 1)[0] for w in found["left"]] == [f"tcp://10.212.0.{survivor}"]
-    attempts = [line.split() for line in (root / "attempts.txt").read_text().splitlines()]
-    (where_first, first, start), (where_second, second, resumed) = attempts
-    assert where_first.startswith(f"tcp://10.212.0.{host}:") and int(start) == 0
+    (where_first, where_second), _, _ = resumed_from_its_checkpoint(root, total=12, every=3)
+    assert where_first.startswith(f"tcp://10.212.0.{host}:")
     assert where_second.startswith(f"tcp://10.212.0.{survivor}:")
-    ran = [tuple(map(int, line.split())) for line in (root / "steps.txt").read_text().splitlines()]
-    before = [s for pid, s in ran if pid == int(first)]
-    assert int(resumed) > 0 and int(resumed) % 3 == 0
-    assert [s for pid, s in ran if pid == int(second)] == list(range(int(resumed), 12))
-    assert before == list(range(len(before))) and 0 <= len(before) - int(resumed) < 3
     # Nothing that was done ran again, wherever it had run (the lost host included).
     for name in ("a", "b", "after"):
-        assert len((root / f"{name}.runs").read_text().splitlines()) == 1, name
+        assert runs(root, name) == 1, name
