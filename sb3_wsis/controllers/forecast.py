@@ -161,8 +161,9 @@ class Forecast(ABC):
 
         Both are float32 measurements here (P_G(t-1) is the last minute's measured P_W less the
         battery's power), each rounded by up to half the float32 spacing at the observation
-        box's bound: a plan that puts the grid's ramp at the threshold can exceed it by this
-        much on the plant (1.3e-6 to 2.7e-6 MW on the seed preset's largest powers).
+        box's bound, so a plan that puts the grid's ramp at the threshold can exceed it on the
+        plant by up to this bound (3.6e-6 MW on ``realistic``, 2.6e-5 MW on ``seed``, whose
+        high day exceeded it by 1.3e-6 to 2.7e-6 MW before the MPC planned with it).
         """
         return float(np.spacing(np.float32(self.scales.power_bound))) * self.scales.power
 
